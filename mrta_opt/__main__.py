@@ -1,0 +1,188 @@
+"""``python -m mrta_opt``: generate, solve, evaluate and plot instances (PROBLEM.md's contract).
+
+Exit status: 0 success; 1 an infeasible solution (evaluate) or no solution found (solve);
+2 bad input (one line on stderr naming the field and the value; no output file written);
+3 a method's answer failed the independent check (a bug; nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from .errors import CheckFailedError, InputError
+
+EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_CHECK_FAILED = 0, 1, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> Any:  # argparse exits 2 already; keep the one-line form
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is negative")
+    return v
+
+
+def _option(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"{text!r} is not KEY=VALUE")
+    try:
+        return key.replace("-", "_"), json.loads(value)
+    except ValueError:
+        return key.replace("-", "_"), value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m mrta_opt``."""
+    p = _Parser(prog="python -m mrta_opt", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    g = sub.add_parser("generate", help="write a seeded uniform random instance")
+    g.add_argument("--tasks", type=_positive_int, required=True)
+    g.add_argument("--robots", type=_positive_int, required=True)
+    g.add_argument("--seed", type=_positive_int, default=0)
+    g.add_argument("--box", type=float, default=500.0, help="coordinates in [0, BOX]^2")
+    g.add_argument("--max-tasks-per-robot", type=str, default="default",
+                   help="L_t: a number, 'none' for no cap, or 'default' = ceil(1.5 N_t / N_a)")
+    g.add_argument("--return-to-start", action="store_true", help="closed routes")
+    g.add_argument("--name", default=None)
+    g.add_argument("-o", "--output", required=True)
+
+    s = sub.add_parser("solve", help="solve an instance with a method")
+    s.add_argument("instance")
+    s.add_argument("--method", required=True)
+    s.add_argument("--seed", type=_positive_int, default=0)
+    s.add_argument("--time-limit", type=float, default=None, help="seconds")
+    s.add_argument("--n-jobs", type=int, default=1, help="parallel workers (-1: all cores)")
+    s.add_argument("--warm-start", default=None, help="a solution file to start from")
+    s.add_argument("--write-model", default=None, help="MILP methods: export the model (.mps/.lp)")
+    s.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                   help="a method-specific option (VALUE parsed as JSON when it can be)")
+    s.add_argument("-o", "--output", required=True)
+
+    e = sub.add_parser("evaluate", help="check a solution: cost, makespan, feasibility")
+    e.add_argument("instance")
+    e.add_argument("solution")
+    e.add_argument("--json", action="store_true", help="print the evaluation as JSON")
+
+    pl = sub.add_parser("plot", help="draw a solution's routes to a PNG")
+    pl.add_argument("instance")
+    pl.add_argument("solution")
+    pl.add_argument("-o", "--output", required=True)
+    return p
+
+
+def _cap_arg(text: str) -> int | None | str:
+    t = text.strip().lower()
+    if t == "default":
+        return "default"
+    if t in ("none", "null"):
+        return None
+    try:
+        return int(t)
+    except ValueError:
+        raise InputError("max_tasks_per_robot", f"is {text!r}; expected a number, 'none' or "
+                                                "'default'") from None
+
+
+def _generate(a: argparse.Namespace) -> int:
+    from .generate import uniform
+    from .io import write_instance
+
+    inst = uniform(a.tasks, a.robots, a.seed, box=a.box,
+                   max_tasks_per_robot=_cap_arg(a.max_tasks_per_robot),  # type: ignore[arg-type]
+                   return_to_start=a.return_to_start, name=a.name)
+    write_instance(inst, a.output)
+    print(f"wrote {a.output}: {inst.n_tasks} tasks, {inst.n_robots} robots, "
+          f"max_tasks_per_robot={inst.max_tasks_per_robot}")
+    return EXIT_OK
+
+
+def _solve(a: argparse.Namespace) -> int:
+    from .io import read_instance, read_solution, write_solution
+    from .methods import solve
+
+    inst = read_instance(a.instance)
+    warm = read_solution(a.warm_start, inst) if a.warm_start else None
+    options = dict(a.option)
+    if a.write_model:
+        options["write_model"] = a.write_model
+    result = solve(inst, a.method, seed=a.seed, time_limit=a.time_limit, n_jobs=a.n_jobs,
+                   warm_start=warm, **options)
+    write_solution(result, inst, a.output)
+    print(result.summary())
+    if not result.status.has_solution:
+        print(f"no solution: status {result.status.value}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def _evaluate(a: argparse.Namespace) -> int:
+    from .io import read_instance, read_solution
+    from .solution import evaluate
+
+    inst = read_instance(a.instance)
+    ev = evaluate(inst, read_solution(a.solution, inst))
+    if a.json:
+        print(json.dumps({"feasible": ev.feasible, "reason": ev.reason, "cost": ev.cost,
+                          "makespan": ev.makespan, "lengths": list(ev.lengths)}))
+    else:
+        print(f"feasible: {'yes' if ev.feasible else 'no'}" + (f" ({ev.reason})" if ev.reason
+                                                                else ""))
+        print(f"cost: {ev.cost:.6f}")
+        print(f"makespan: {ev.makespan:.6f}")
+    return EXIT_OK if ev.feasible else EXIT_INFEASIBLE
+
+
+def _plot(a: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .io import atomic_write_bytes, read_instance, read_solution
+    from .plotting import plot_solution
+
+    inst = read_instance(a.instance)
+    sol = read_solution(a.solution, inst)
+    fig, ax = plt.subplots(figsize=(6, 6))
+    plot_solution(inst, sol, ax=ax)
+    import io as _io
+
+    buf = _io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_bytes(a.output, buf.getvalue())
+    print(f"wrote {a.output}")
+    return EXIT_OK
+
+
+COMMANDS = {"generate": _generate, "solve": _solve, "evaluate": _evaluate, "plot": _plot}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except CheckFailedError as e:
+        print(f"internal error: {e}", file=sys.stderr)
+        return EXIT_CHECK_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

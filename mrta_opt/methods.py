@@ -1,0 +1,161 @@
+"""The method registry and the one entry point, :func:`solve`, that checks every answer.
+
+A method is a function ``fn(instance, *, seed, time_limit, n_jobs, warm_start, **options)``
+returning a :class:`~mrta_opt.result.Result` whose ``cost`` may be left empty: :func:`solve`
+runs the independent check (:func:`~mrta_opt.solution.evaluate`) and fills it in. Methods are
+named by ``"module:function"`` and imported on first use, so the command line stays quick.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import math
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+from .errors import CheckFailedError, InputError
+from .instance import Instance
+from .result import Result
+from .solution import Solution, evaluate
+from .status import Status
+
+__all__ = ["METHODS", "available_methods", "check_result", "get_method", "register", "solve"]
+
+MethodFn = Callable[..., Result]
+
+#: Registry name -> "module:function". Later methods add a line here.
+METHODS: dict[str, str] = {
+    "nearest": "mrta_opt.constructive:solve_nearest",
+    "assignment": "mrta_opt.exact:solve_assignment",
+    "milp": "mrta_opt.exact:solve_milp",
+    "clustered-ga": "mrta_opt.pipeline:solve_clustered_ga",
+    "ga": "mrta_opt.ga.nonclustered:solve_ga",
+    "ortools": "mrta_opt.reference:solve_ortools",
+    "clustered-ls": "mrta_opt.improve:solve_clustered_ls",
+    "mmp": "mrta_opt.imitation.variants:solve_mmp",
+    "clustered-mmp": "mrta_opt.imitation.variants:solve_clustered_mmp",
+}
+
+_LOADED: dict[str, MethodFn] = {}
+
+
+def register(name: str, fn: MethodFn) -> None:
+    """Add a method under ``name`` (a user's own heuristic, say); it then works everywhere."""
+    _LOADED[name] = fn
+    METHODS[name] = f"{fn.__module__}:{fn.__qualname__}"
+
+
+def _module_exists(target: str) -> bool:
+    module = target.split(":", 1)[0]
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+def available_methods() -> list[str]:
+    """Names of the registered methods whose code is installed."""
+    return [name for name, target in METHODS.items() if name in _LOADED or _module_exists(target)]
+
+
+def get_method(name: str) -> MethodFn:
+    """Look a method up by name, importing it on first use."""
+    if name in _LOADED:
+        return _LOADED[name]
+    if name not in METHODS or not _module_exists(METHODS[name]):
+        raise InputError("method", f"is {name!r}; expected one of {available_methods()}")
+    module, func = METHODS[name].split(":", 1)
+    fn: MethodFn = getattr(importlib.import_module(module), func)
+    _LOADED[name] = fn
+    return fn
+
+
+def check_result(instance: Instance, result: Result) -> Result:
+    """Run the independent check on ``result`` and return it with cost and makespan filled in.
+
+    Raises
+    ------
+    CheckFailedError
+        If the solution is infeasible, if the status and the presence of a solution disagree,
+        or if a claimed lower bound exceeds the solution's own cost.
+    """
+    if result.status.has_solution != (result.solution is not None):
+        raise CheckFailedError(
+            f"{result.method}: status {result.status.value} with "
+            f"{'a' if result.solution is not None else 'no'} solution"
+        )
+    if result.solution is None:
+        return replace(result, cost=None, makespan=None, checked=False)
+    ev = evaluate(instance, result.solution)
+    if not ev.feasible:
+        raise CheckFailedError(f"{result.method} returned an infeasible solution: {ev.reason}")
+    lb = result.lower_bound
+    if lb is not None and lb > ev.cost * (1 + 1e-6) + 1e-6:
+        raise CheckFailedError(
+            f"{result.method}: lower bound {lb} exceeds its own solution's cost {ev.cost}"
+        )
+    return replace(result, cost=ev.cost, makespan=ev.makespan, checked=True)
+
+
+def solve(
+    instance: Instance,
+    method: str,
+    *,
+    seed: int = 0,
+    time_limit: float | None = None,
+    n_jobs: int = 1,
+    warm_start: Solution | None = None,
+    **options: Any,
+) -> Result:
+    """Solve ``instance`` with a registered method and check the answer independently.
+
+    Parameters
+    ----------
+    instance
+        The problem.
+    method
+        A name from :func:`available_methods`.
+    seed
+        Seed for every random choice the method makes.
+    time_limit
+        Seconds, or ``None`` for the method's own default.
+    n_jobs
+        Parallel workers where the method has any; results do not depend on it.
+    warm_start
+        A starting solution, for methods that take one.
+    **options
+        Method-specific options.
+
+    Returns
+    -------
+    Result
+        With ``checked=True`` whenever it carries a solution.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError("seed", f"is {seed!r}; expected a whole number >= 0")
+    if time_limit is not None and not (
+        isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0
+    ):
+        raise InputError("time_limit", f"is {time_limit!r}; expected a positive number of seconds")
+    if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs == 0 or n_jobs < -1:
+        raise InputError("n_jobs", f"is {n_jobs!r}; expected a whole number >= 1, or -1 for all")
+    fn = get_method(method)
+    if instance.n_tasks == 0:
+        # every method would agree; no solver is asked about an empty model
+        empty = Solution([[] for _ in range(instance.n_robots)])
+        return check_result(instance, Result(method, Status.OPTIMAL, empty, lower_bound=0.0,
+                                             seed=seed))
+    if warm_start is not None:
+        ev = evaluate(instance, warm_start)
+        if not ev.feasible:
+            raise InputError("warm_start", f"is infeasible: {ev.reason}")
+    t0 = time.perf_counter()
+    result = fn(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
+                warm_start=warm_start, **options)
+    wall = time.perf_counter() - t0
+    if result.runtime_s == 0.0:
+        result = replace(result, runtime_s=wall)
+    return check_result(instance, replace(result, method=method, seed=seed))

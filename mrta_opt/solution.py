@@ -1,0 +1,162 @@
+"""Route sets and the one independent check of feasibility and cost.
+
+Every method's output goes through :func:`evaluate` before it is reported; it shares no code with
+any solver, so a solver bug cannot hide behind it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from .errors import InputError
+from .instance import Instance
+
+__all__ = ["Evaluation", "Solution", "evaluate", "route_length"]
+
+
+@dataclass(frozen=True)
+class Solution:
+    """One ordered route per robot, as 0-based task indices in visiting order.
+
+    Parameters
+    ----------
+    routes
+        ``routes[i]`` is robot ``i``'s tasks in the order visited; one entry per robot, empty
+        routes included.
+    """
+
+    routes: tuple[tuple[int, ...], ...]
+
+    def __init__(self, routes: Sequence[Sequence[int]]) -> None:
+        clean: list[tuple[int, ...]] = []
+        for i, route in enumerate(routes):
+            if isinstance(route, str) or not isinstance(route, Sequence | range):
+                try:
+                    route = list(route)  # numpy arrays and other iterables
+                except TypeError:
+                    raise InputError("routes", f"route {i} is {route!r:.60}; expected a list") from None
+            out = []
+            for t in route:
+                if isinstance(t, bool) or not float(t).is_integer():
+                    raise InputError("routes", f"route {i} has a non-integer task {t!r}")
+                out.append(int(t))
+            clean.append(tuple(out))
+        object.__setattr__(self, "routes", tuple(clean))
+
+    @property
+    def n_assigned(self) -> int:
+        """How many task visits the routes hold (``N_t`` when feasible)."""
+        return sum(len(r) for r in self.routes)
+
+    def to_lists(self) -> list[list[int]]:
+        """The routes as plain lists, for JSON."""
+        return [list(r) for r in self.routes]
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """What :func:`evaluate` found.
+
+    Attributes
+    ----------
+    feasible
+        Whether every task is done exactly once, by a listed robot, within the cap.
+    reason
+        Why not, when infeasible; ``""`` otherwise.
+    cost
+        Total route length (min-sum objective); ``nan`` when the routes are malformed.
+    makespan
+        The longest route; ``nan`` when malformed.
+    lengths
+        Each robot's route length.
+    """
+
+    feasible: bool
+    reason: str
+    cost: float
+    makespan: float
+    lengths: tuple[float, ...]
+
+
+def route_length(instance: Instance, robot: int, route: Sequence[int]) -> float:
+    """Length of one robot's route: start to first task, then task to task, then home if closed.
+
+    Computed from coordinates with :func:`math.hypot`, independently of the instance's cached
+    distance matrices, so the check does not trust them either.
+    """
+    if len(route) == 0:
+        return 0.0
+    x, y = instance.robots[robot]
+    total = 0.0
+    for t in route:
+        tx, ty = instance.tasks[t]
+        total += math.hypot(tx - x, ty - y)
+        x, y = tx, ty
+    if instance.return_to_start:
+        sx, sy = instance.robots[robot]
+        total += math.hypot(sx - x, sy - y)
+    return float(total)
+
+
+def evaluate(instance: Instance, solution: Solution) -> Evaluation:
+    """Check a solution against an instance and compute its cost.
+
+    Parameters
+    ----------
+    instance
+        The instance the routes are for.
+    solution
+        The routes.
+
+    Returns
+    -------
+    Evaluation
+        Feasibility with the reason, total cost, makespan and per-robot lengths. Lengths are
+        computed even for an infeasible solution when every index is valid.
+
+    Examples
+    --------
+    >>> inst = Instance(robots=[[0, 0]], tasks=[[3, 4], [3, 0]])
+    >>> evaluate(inst, Solution([[1, 0]])).cost
+    7.0
+    """
+    nan = float("nan")
+    routes = solution.routes
+    if len(routes) != instance.n_robots:
+        return Evaluation(
+            False,
+            f"has {len(routes)} routes; expected {instance.n_robots}, one per robot",
+            nan, nan, (),
+        )
+    seen: dict[int, int] = {}
+    for i, route in enumerate(routes):
+        for t in route:
+            if not 0 <= t < instance.n_tasks:
+                return Evaluation(
+                    False,
+                    f"route {i} has unknown task {t}; tasks are 0..{instance.n_tasks - 1}",
+                    nan, nan, (),
+                )
+    lengths = tuple(route_length(instance, i, r) for i, r in enumerate(routes))
+    cost = float(math.fsum(lengths))
+    makespan = max(lengths, default=0.0)
+
+    def bad(reason: str) -> Evaluation:
+        return Evaluation(False, reason, cost, makespan, lengths)
+
+    for i, route in enumerate(routes):
+        for t in route:
+            if t in seen:
+                where = "twice in route" if seen[t] == i else f"in routes {seen[t]} and"
+                return bad(f"task {t} is visited {where} {i}")
+            seen[t] = i
+        cap = instance.max_tasks_per_robot
+        if cap is not None and len(route) > cap:
+            return bad(f"route {i} has {len(route)} tasks; the cap max_tasks_per_robot is {cap}")
+    if len(seen) != instance.n_tasks:
+        missing = sorted(set(range(instance.n_tasks)) - seen.keys())
+        more = f" and {len(missing) - 5} more" if len(missing) > 5 else ""
+        return bad(f"tasks {missing[:5]}{more} are not assigned to any robot")
+    return Evaluation(True, "", cost, makespan, lengths)

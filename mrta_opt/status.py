@@ -1,0 +1,47 @@
+"""The one status vocabulary of mrta_opt, and the maps into it from each solver's own.
+
+``optimal``
+    proven optimal, within the relative gap the solver was given (HiGHS' ``mip_rel_gap``);
+``feasible``
+    a valid solution that is not proven optimal;
+``infeasible``
+    proven: no solution exists;
+``no_solution``
+    a limit was hit before any solution was found.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+__all__ = ["Status", "from_highs"]
+
+
+class Status(StrEnum):
+    """Outcome of a solve; its value is what the solution file's ``status`` field holds."""
+
+    OPTIMAL = "optimal"
+    FEASIBLE = "feasible"
+    INFEASIBLE = "infeasible"
+    NO_SOLUTION = "no_solution"
+
+    @property
+    def has_solution(self) -> bool:
+        """Whether a result with this status carries a solution."""
+        return self in (Status.OPTIMAL, Status.FEASIBLE)
+
+
+def from_highs(model_status: str, primal_solution_valid: bool) -> Status:
+    """Map a HiGHS model status (its ``modelStatusToString`` text) into :class:`Status`.
+
+    HiGHS reports ``Time limit reached`` both with and without an incumbent; cvxpy maps both to
+    ``user_limit`` and then hands back an all-zero vector (RELIABILITY.md section 1), so the
+    primal solution status decides. Unknown texts map to ``no_solution`` unless a valid primal
+    solution exists, which the caller then re-checks independently.
+    """
+    text = model_status.strip().lower()
+    if text == "optimal":
+        return Status.OPTIMAL if primal_solution_valid else Status.NO_SOLUTION
+    if text == "infeasible":
+        return Status.INFEASIBLE
+    return Status.FEASIBLE if primal_solution_valid else Status.NO_SOLUTION
