@@ -80,6 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("instance")
     pl.add_argument("solution")
     pl.add_argument("-o", "--output", required=True)
+    for name, (_, help_text) in EXTRA_COMMANDS.items():
+        sub.add_parser(name, help=help_text, add_help=False)
     return p
 
 
@@ -170,11 +172,24 @@ def _plot(a: argparse.Namespace) -> int:
 
 COMMANDS = {"generate": _generate, "solve": _solve, "evaluate": _evaluate, "plot": _plot}
 
+#: Subcommands that live beside the code they drive: name -> (module, help). Each module has
+#: ``main(argv) -> int`` with its own parser; it is imported only when its command runs.
+EXTRA_COMMANDS: dict[str, tuple[str, str]] = {
+    "calibrate-ga": ("mrta_opt.ga.termination", "fit the GA's termination polynomial (models/)"),
+    "train-mmp": ("mrta_opt.imitation.train", "train the MMP weights on fire demonstrations"),
+}
+
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        if argv and argv[0] in EXTRA_COMMANDS:
+            import importlib
+
+            module = importlib.import_module(EXTRA_COMMANDS[argv[0]][0])
+            return int(module.main(argv[1:]))
+        args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
