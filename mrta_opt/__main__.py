@@ -85,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _cap_arg(text: str) -> int | None | str:
+def _cap_arg(text: str) -> int | str | None:
     t = text.strip().lower()
     if t == "default":
         return "default"

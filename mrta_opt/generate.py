@@ -22,7 +22,7 @@ def uniform(
     seed: int = 0,
     *,
     box: float = 500.0,
-    max_tasks_per_robot: int | None | Literal["default"] = "default",
+    max_tasks_per_robot: int | Literal["default"] | None = "default",
     return_to_start: bool = False,
     name: str | None = None,
 ) -> Instance:
@@ -53,7 +53,9 @@ def uniform(
     rng = np.random.default_rng(seed)
     robots = rng.uniform(0.0, box, size=(n_robots, 2))
     tasks = rng.uniform(0.0, box, size=(n_tasks, 2))
-    cap = default_cap(n_tasks, n_robots) if max_tasks_per_robot == "default" else max_tasks_per_robot
+    cap = max_tasks_per_robot
+    if cap == "default":
+        cap = default_cap(n_tasks, n_robots)
     return Instance(
         robots,
         tasks,
@@ -68,7 +70,7 @@ def paper_case(
     seed: int = 0,
     *,
     box: float = 500.0,
-    max_tasks_per_robot: int | None | Literal["default"] = "default",
+    max_tasks_per_robot: int | Literal["default"] | None = "default",
     return_to_start: bool = False,
 ) -> Instance:
     """The paper's Table 1 case ``case`` (1-5), named ``"case{case}-seed{seed}"``."""

@@ -121,7 +121,7 @@ class Instance:
     ) -> None:
         r = as_points(robots, "robots")
         t = as_points(tasks, "tasks")
-        cap = max_tasks_per_robot
+        cap: Any = max_tasks_per_robot
         if cap is not None:
             if isinstance(cap, bool) or not isinstance(cap, int | np.integer):
                 if isinstance(cap, float) and cap.is_integer():
@@ -183,7 +183,7 @@ class Instance:
 
     @cached_property
     def robot_task(self) -> NDArray[np.float64]:
-        """Distances from each robot's start to each task, shape ``(N_a, N_t)``; the paper's ``c``."""
+        """Distances from each robot's start to each task, ``(N_a, N_t)``: the paper's ``c``."""
         return _checked(_dist(self.robots, self.tasks), "robot_task")
 
     @cached_property
@@ -193,7 +193,7 @@ class Instance:
 
     def with_(self, **changes: Any) -> Instance:
         """Return a copy with some fields replaced (validated again)."""
-        fields = {
+        fields: dict[str, Any] = {
             "robots": self.robots,
             "tasks": self.tasks,
             "max_tasks_per_robot": self.max_tasks_per_robot,
@@ -214,9 +214,11 @@ class Instance:
 
 
 def _dist(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    diff = a[:, None, :] - b[None, :, :]
-    # hypot avoids the overflow of squaring large coordinates before the square root
-    return np.hypot(diff[..., 0], diff[..., 1])
+    # hypot avoids the overflow of squaring large coordinates before the square root; an
+    # overflow in the difference itself is caught by _checked, so numpy's warning is muted
+    with np.errstate(over="ignore", invalid="ignore"):
+        diff = a[:, None, :] - b[None, :, :]
+        return np.hypot(diff[..., 0], diff[..., 1])
 
 
 def _checked(d: NDArray[np.float64], name: str) -> NDArray[np.float64]:

@@ -36,7 +36,9 @@ class Solution:
                 try:
                     route = list(route)  # numpy arrays and other iterables
                 except TypeError:
-                    raise InputError("routes", f"route {i} is {route!r:.60}; expected a list") from None
+                    raise InputError(
+                        "routes", f"route {i} is {route!r:.60}; expected a list"
+                    ) from None
             out = []
             for t in route:
                 if isinstance(t, bool) or not float(t).is_integer():

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-__all__ = ["Status", "from_highs"]
+__all__ = ["Status", "from_highs", "from_ortools_routing"]
 
 
 class Status(StrEnum):
@@ -45,3 +45,17 @@ def from_highs(model_status: str, primal_solution_valid: bool) -> Status:
     if text == "infeasible":
         return Status.INFEASIBLE
     return Status.FEASIBLE if primal_solution_valid else Status.NO_SOLUTION
+
+
+def from_ortools_routing(status_name: str, has_solution: bool) -> Status:
+    """Map an OR-Tools ``RoutingSearchStatus`` name into :class:`Status`.
+
+    OR-Tools routing proves nothing about optimality for these problems (``ROUTING_OPTIMAL`` is
+    only reported for trivial models), so a solution is ``feasible`` at best; ``ROUTING_INFEASIBLE``
+    is the one proof of infeasibility it gives.
+    """
+    if has_solution:
+        return Status.FEASIBLE
+    if status_name == "ROUTING_INFEASIBLE":
+        return Status.INFEASIBLE
+    return Status.NO_SOLUTION

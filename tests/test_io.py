@@ -1,0 +1,203 @@
+"""Instance and solution files: PROBLEM.md's JSON, TSPLIB tasks, atomic writes, one error type."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mrta_opt import InputError, Result, Solution, Status, paper_case
+from mrta_opt.io import (
+    atomic_write_text,
+    instance_from_dict,
+    read_instance,
+    read_solution,
+    read_tsplib,
+    write_instance,
+    write_solution,
+)
+
+GOOD = {
+    "name": "case1-seed0",
+    "robots": [[12.5, 80.0], [400.0, 3.25]],
+    "tasks": [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]],
+    "max_tasks_per_robot": 2,
+    "return_to_start": False,
+}
+
+
+def _write(tmp_path: Path, content: str | bytes, name: str = "inst.json") -> Path:
+    p = tmp_path / name
+    p.write_bytes(content if isinstance(content, bytes) else content.encode())
+    return p
+
+
+def test_reads_the_problem_md_example(tmp_path: Path) -> None:
+    """The example instance of PROBLEM.md reads as written."""
+    inst = read_instance(_write(tmp_path, json.dumps(GOOD)))
+    assert inst.name == "case1-seed0"
+    assert inst.n_robots == 2 and inst.n_tasks == 3
+    assert inst.max_tasks_per_robot == 2 and inst.return_to_start is False
+
+
+def test_optional_keys_default() -> None:
+    """name and return_to_start are optional; max_tasks_per_robot may be null."""
+    raw = {"robots": GOOD["robots"], "tasks": GOOD["tasks"], "max_tasks_per_robot": None}
+    inst = instance_from_dict(raw)
+    assert inst.name == "" and inst.return_to_start is False and inst.max_tasks_per_robot is None
+
+
+def test_round_trip_keeps_everything(tmp_path: Path) -> None:
+    """write then read gives the same coordinates bit for bit, and keeps extra keys."""
+    raw = dict(GOOD, size=[1.0, 2.0, 3.0], note={"by": "test"})
+    inst = instance_from_dict(raw)
+    p = tmp_path / "out.json"
+    write_instance(inst, p)
+    back = read_instance(p)
+    np.testing.assert_array_equal(back.tasks, inst.tasks)
+    np.testing.assert_array_equal(back.robots, inst.robots)
+    np.testing.assert_array_equal(back.attributes["size"], [1.0, 2.0, 3.0])
+    assert back.extra == {"note": {"by": "test"}}
+    big = paper_case(2, 7)
+    write_instance(big, p)
+    np.testing.assert_array_equal(read_instance(p).tasks, big.tasks)
+
+
+BAD_FILES = [
+    (b"", "file: is empty"),
+    (b"   \n", "file: is empty"),
+    (b"\xff\xfe{}", "is not UTF-8"),
+    (b"{not json", "is not valid JSON"),
+    (b"[1, 2]", "expected a JSON object"),
+    (json.dumps({"tasks": [[1, 2]]}).encode(), "robots: is missing"),
+    (json.dumps({"robots": [[1, 2]]}).encode(), "tasks: is missing"),
+    (json.dumps(dict(GOOD, tasks=[[1, 2], [3]])).encode(), "tasks: row 1"),
+    (json.dumps(dict(GOOD, tasks=[[1, "x"]])).encode(), "tasks: row 0 has a non-numeric"),
+    (b'{"robots": [[0, 0]], "tasks": [[NaN, 1]]}', "non-standard number NaN"),
+    (b'{"robots": [[0, 0]], "tasks": [[Infinity, 1]]}', "non-standard number Infinity"),
+    (b'{"robots": [[0, 0]], "tasks": [[1e999, 1]]}', "non-finite"),
+    (json.dumps(dict(GOOD, max_tasks_per_robot=0)).encode(), "max_tasks_per_robot: is 0"),
+    (json.dumps(dict(GOOD, max_tasks_per_robot=1)).encode(), "2 robots x 1 = 2 < 3 tasks"),
+    (json.dumps(dict(GOOD, max_tasks_per_robot="two")).encode(), "max_tasks_per_robot"),
+]
+
+
+@pytest.mark.parametrize(("content", "fragment"), BAD_FILES)
+def test_malformed_instance_files(tmp_path: Path, content: bytes, fragment: str) -> None:
+    """Every malformed file raises one InputError naming the file, the field and the value."""
+    p = _write(tmp_path, content)
+    with pytest.raises(InputError) as info:
+        read_instance(p)
+    assert fragment in str(info.value)
+    assert str(p) in str(info.value)
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    """A file that does not exist is an InputError too."""
+    with pytest.raises(InputError, match="cannot be read"):
+        read_instance(tmp_path / "nope.json")
+
+
+def test_solution_round_trip(tmp_path: Path) -> None:
+    """A written solution reads back with the same routes; the file has PROBLEM.md's keys."""
+    inst = instance_from_dict(GOOD)
+    res = Result("nearest", Status.FEASIBLE, Solution([[2, 0], [1]]), cost=1.0, makespan=1.0,
+                 runtime_s=0.1, seed=0)
+    p = tmp_path / "sol.json"
+    write_solution(res, inst, p)
+    data = json.loads(p.read_text())
+    for key in ("instance", "method", "routes", "cost", "makespan", "status", "lower_bound",
+                "runtime_s", "seed"):
+        assert key in data
+    assert data["routes"] == [[2, 0], [1]] and data["instance"] == "case1-seed0"
+    assert read_solution(p, inst).routes == ((2, 0), (1,))
+
+
+@pytest.mark.parametrize(
+    ("routes", "fragment"),
+    [
+        ([[2, 0], [7]], "unknown task index 7"),
+        ([[2, 0], [0]], "task index 0 is repeated"),
+        ([[2, 0]], "has 1 routes; the instance has 2"),
+        ([[2, 0.5], [1]], "non-integer task 0.5"),
+        ([[2, "a"], [1]], "non-integer task 'a'"),
+        ("x", "expected a list of lists"),
+    ],
+)
+def test_malformed_solution_files(tmp_path: Path, routes: object, fragment: str) -> None:
+    """Routes with an unknown or repeated index, or of the wrong form, are rejected by name."""
+    inst = instance_from_dict(GOOD)
+    p = _write(tmp_path, json.dumps({"routes": routes}), "sol.json")
+    with pytest.raises(InputError, match="routes") as info:
+        read_solution(p, inst)
+    assert fragment in str(info.value)
+
+
+def test_unknown_solution_keys_are_ignored(tmp_path: Path) -> None:
+    """Readers ignore keys they do not know."""
+    p = _write(tmp_path, json.dumps({"routes": [[0], [1, 2]], "whatever": 1}), "sol.json")
+    assert read_solution(p).routes == ((0,), (1, 2))
+
+
+def test_atomic_write_keeps_the_old_file_on_failure(tmp_path: Path, monkeypatch) -> None:
+    """An interrupted write leaves the previous file whole and no temporary file behind."""
+    p = tmp_path / "table.csv"
+    atomic_write_text(p, "old\n")
+
+    def boom(src: str, dst: str) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write_text(p, "new\n")
+    assert p.read_text() == "old\n"
+    assert [f.name for f in tmp_path.iterdir()] == ["table.csv"]
+
+
+TSP = """NAME : tiny4
+TYPE : TSP
+DIMENSION : 4
+EDGE_WEIGHT_TYPE : EUC_2D
+NODE_COORD_SECTION
+1 0 0
+2 3 4
+3 6 8
+4 1 1
+EOF
+"""
+
+
+def test_tsplib_tasks_with_robots_at_the_first_node(tmp_path: Path) -> None:
+    """A .tsp file's nodes become tasks; robots start at the first node, which is no task."""
+    p = _write(tmp_path, TSP, "tiny4.tsp")
+    inst = read_tsplib(p, n_robots=2)
+    assert inst.n_tasks == 3 and inst.n_robots == 2
+    np.testing.assert_array_equal(inst.robots, [[0, 0], [0, 0]])
+    assert inst.name == "tiny4"
+    assert read_instance(p).n_robots == 1
+
+
+def test_tsplib_with_separate_robots(tmp_path: Path) -> None:
+    """Given robot positions, every node is a task."""
+    inst = read_tsplib(_write(tmp_path, TSP, "t.tsp"), robots=[[9, 9]])
+    assert inst.n_tasks == 4
+
+
+@pytest.mark.parametrize(
+    ("content", "fragment"),
+    [
+        ("", "is empty"),
+        (TSP.replace("DIMENSION : 4", "DIMENSION : 5"), "DIMENSION"),
+        (TSP.replace("3 6 8", "3 nan 8"), "non-finite"),
+        ("NAME : x\nTYPE : TSP\nEOF\n", "NODE_COORD_SECTION"),
+    ],
+)
+def test_malformed_tsplib(tmp_path: Path, content: str, fragment: str) -> None:
+    """Bad TSPLIB files give one InputError naming the file."""
+    p = _write(tmp_path, content, "bad.tsp")
+    with pytest.raises(InputError) as info:
+        read_tsplib(p)
+    assert fragment in str(info.value) and str(p) in str(info.value)

@@ -1,0 +1,72 @@
+"""The registry's solve(): every answer is checked independently before it is reported."""
+
+from __future__ import annotations
+
+import pytest
+
+from mrta_opt import CheckFailedError, InputError, Instance, Result, Solution, Status, solve
+from mrta_opt.methods import available_methods, register
+
+
+def test_nearest_is_registered_and_checked(case1: Instance) -> None:
+    """The built-in constructive method returns a checked, feasible result."""
+    assert "nearest" in available_methods()
+    res = solve(case1, "nearest")
+    assert res.checked and res.status is Status.FEASIBLE
+    assert res.cost is not None and res.cost > 0
+
+
+def test_zero_tasks_is_trivially_optimal() -> None:
+    """An instance without tasks costs 0 and is optimal, whatever the method."""
+    res = solve(Instance([[0, 0], [1, 1]], []), "nearest")
+    assert res.status is Status.OPTIMAL and res.cost == 0.0
+    assert res.solution == Solution([[], []])
+
+
+def test_a_method_returning_an_infeasible_solution_is_caught(case1: Instance) -> None:
+    """A buggy method cannot report an infeasible solution."""
+
+    def broken(instance: Instance, **_: object) -> Result:
+        return Result("broken", Status.FEASIBLE, Solution([[0]] + [[]] * 3))
+
+    register("broken-test", broken)
+    with pytest.raises(CheckFailedError, match="not assigned"):
+        solve(case1, "broken-test")
+
+
+def test_a_bound_above_the_cost_is_caught(tiny: Instance) -> None:
+    """A lower bound greater than the method's own feasible cost is a bug, not a result."""
+    good = solve(tiny, "nearest")
+    assert good.solution is not None and good.cost is not None
+    cost, sol = good.cost, good.solution
+
+    def liar(instance: Instance, **_: object) -> Result:
+        return Result("liar", Status.OPTIMAL, sol, lower_bound=cost + 1.0)
+
+    register("liar-test", liar)
+    with pytest.raises(CheckFailedError, match="lower bound"):
+        solve(tiny, "liar-test")
+
+
+def test_status_without_solution_is_caught(tiny: Instance) -> None:
+    """'feasible' without a solution is inconsistent."""
+    register("empty-test", lambda instance, **_: Result("empty", Status.FEASIBLE, None))
+    with pytest.raises(CheckFailedError, match="no solution"):
+        solve(tiny, "empty-test")
+
+
+@pytest.mark.parametrize(("kwargs", "field"), [({"seed": -1}, "seed"),
+                                               ({"time_limit": 0}, "time_limit"),
+                                               ({"time_limit": float("nan")}, "time_limit"),
+                                               ({"n_jobs": 0}, "n_jobs")])
+def test_bad_common_arguments(tiny: Instance, kwargs: dict, field: str) -> None:
+    """Seed, time limit and worker count are validated before any method runs."""
+    with pytest.raises(InputError) as info:
+        solve(tiny, "nearest", **kwargs)
+    assert info.value.field == field
+
+
+def test_infeasible_warm_start_is_rejected(tiny: Instance) -> None:
+    """A warm start must itself be feasible."""
+    with pytest.raises(InputError, match="warm_start"):
+        solve(tiny, "nearest", warm_start=Solution([[0], []]))
