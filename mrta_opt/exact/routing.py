@@ -1,0 +1,597 @@
+"""Method ``milp``: the routing optimum of PROBLEM.md as a branch-and-cut loop on HiGHS.
+
+Formulation (two-index, all depots merged for the cuts)
+--------------------------------------------------------
+Binary arcs ``y[i, j]`` (robot ``i``'s start to task ``j``, cost ``c_ij``), ``x[j, k]`` (task
+``j`` then task ``k``, cost ``d_jk``) and an end arc per task: ``z[j]`` (route ends at ``j``,
+cost 0) for open routes, or ``w[j, i]`` (back from ``j`` to robot ``i``'s start, cost ``c_ij``)
+with ``return_to_start``. Each task is entered once and left once; each start is left at most
+once (closed: as often as it is re-entered); at least ``ceil(N_t / L_t)`` routes start.
+
+Subtours and the cap are both handled by one family, cut in rounds: for a task set ``S`` the
+routes enter ``S`` at least ``r(S) = max(1, ceil(|S| / L_t))`` times (DFJ for ``r = 1``, the
+rounded capacity cut of CVRP otherwise). Integer solutions satisfying all of them are exactly
+the feasible route sets, so the cuts are separated exactly at integer points (subtours, and
+windows of ``L_t + 1`` consecutive tasks of a too-long route) and heuristically at LP points
+(support components, greedy growth, and an exact max-flow for the fractional version; see
+:mod:`.separation`). Closed routes must also come back to their own start: a route leaving
+start ``i`` through tasks ``P`` and ending at start ``h != i`` is cut off by
+``sum_{i' != h} y[i', P_1] + x(P) + w[P_k, h] <= |P|`` (added up front for ``|P| = 1``, lazily
+otherwise).
+
+Why highspy directly and not cvxpy
+----------------------------------
+The cut loop adds rows to a model many times; cvxpy would rebuild and re-canonicalise the whole
+problem per round and lose the LP basis, while ``Highs.addRows`` keeps the model and the dual
+simplex warm-starts from the previous basis. The assignment model (:mod:`.assignment`), solved
+once, is written in cvxpy.
+
+The loop
+--------
+1. Root: the LP relaxation, with separated cuts added in rounds until none is violated or the
+   bound stalls. Arcs whose reduced cost exceeds ``incumbent - bound`` are fixed to 0 (they
+   cannot be in any solution better than the incumbent).
+2. MIP: HiGHS's branch and bound on the current rows, given the incumbent (the warm start, or
+   :func:`~mrta_opt.constructive.nearest_routes` improved by a short local search) by
+   ``setSolution``. A solution callback checks every integer solution HiGHS finds: feasible
+   ones update the incumbent, infeasible ones give cuts and (by default) stop the solve, since an
+   infeasible incumbent would prune the rest of the tree.
+3. Add those cuts and solve again, until HiGHS's optimum is itself feasible (proven optimal) or
+   the time or node limit is hit. Every round's model is a relaxation, so every round's
+   ``mip_dual_bound`` is a proven lower bound; the best is reported.
+
+HiGHS has no branching priorities (nor lazy-constraint callbacks that work in 1.16), so neither
+is used.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..constructive import nearest_routes
+from ..instance import Instance
+from ..result import Result
+from ..solution import Solution
+from ..status import Status
+from . import separation as sep
+from ._highs import MipOptions, parse_options, threads_for
+
+__all__ = ["lower_bound", "solve_milp"]
+
+_INT_TOL = 1e-5
+_VIOL_TOL = 1e-4
+_EXTRA = {"interrupt_infeasible": (bool, True), "root_rounds": (int, 200),
+          "local_search": (bool, True)}
+
+
+@dataclass
+class _Layout:
+    """Column indices of the arc variables."""
+
+    n_a: int
+    n_t: int
+    closed: bool
+
+    @property
+    def x0(self) -> int:
+        return self.n_a * self.n_t
+
+    @property
+    def e0(self) -> int:
+        return self.x0 + self.n_t * self.n_t
+
+    @property
+    def n_cols(self) -> int:
+        return self.e0 + self.n_t * (self.n_a if self.closed else 1)
+
+    def y(self, i: Any, j: Any) -> Any:
+        return np.asarray(i) * self.n_t + np.asarray(j)
+
+    def x(self, j: Any, k: Any) -> Any:
+        return self.x0 + np.asarray(j) * self.n_t + np.asarray(k)
+
+    def e(self, j: Any, i: Any = 0) -> Any:
+        if self.closed:
+            return self.e0 + np.asarray(j) * self.n_a + np.asarray(i)
+        return self.e0 + np.asarray(j)
+
+
+@dataclass
+class _Rows:
+    """Rows waiting to be added, in CSR pieces."""
+
+    lo: list[float] = field(default_factory=list)
+    hi: list[float] = field(default_factory=list)
+    idx: list[NDArray[np.int64]] = field(default_factory=list)
+    val: list[NDArray[np.float64]] = field(default_factory=list)
+
+    def add(self, idx: Any, val: Any, lo: float, hi: float) -> None:
+        self.idx.append(np.asarray(idx, dtype=np.int64).ravel())
+        self.val.append(np.broadcast_to(np.asarray(val, dtype=np.float64),
+                                        np.shape(np.asarray(idx).ravel())).copy())
+        self.lo.append(lo)
+        self.hi.append(hi)
+
+    def flush(self, h: Any) -> int:
+        n = len(self.lo)
+        if n:
+            starts = np.cumsum([0] + [len(a) for a in self.idx[:-1]]).astype(np.int32)
+            idx = np.concatenate(self.idx).astype(np.int32)
+            val = np.concatenate(self.val)
+            h.addRows(n, np.array(self.lo), np.array(self.hi), len(idx), starts, idx, val)
+        self.lo.clear()
+        self.hi.clear()
+        self.idx.clear()
+        self.val.clear()
+        return n
+
+
+class _Model:
+    """The routing MILP in a fresh :class:`highspy.Highs`, and its cut bookkeeping."""
+
+    def __init__(self, instance: Instance, threads: int, seed: int) -> None:
+        import highspy
+
+        self.inst = instance
+        self.cap = instance.cap
+        n_a, n_t = instance.n_robots, instance.n_tasks
+        self.lay = lay = _Layout(n_a, n_t, instance.return_to_start)
+        self.h = h = highspy.Highs()
+        h.silent()
+        h.setOptionValue("threads", threads_for(threads))
+        h.setOptionValue("random_seed", int(seed) % 2147483647)
+        cost = np.zeros(lay.n_cols)
+        cost[: lay.x0] = instance.robot_task.ravel()
+        cost[lay.x0: lay.e0] = instance.task_task.ravel()
+        if lay.closed:
+            cost[lay.e0:] = instance.robot_task.T.ravel()
+        upper = np.ones(lay.n_cols)
+        upper[lay.x(np.arange(n_t), np.arange(n_t))] = 0.0
+        if self.cap == 1:
+            upper[lay.x0: lay.e0] = 0.0
+        none = np.array([], dtype=np.int32)
+        h.addCols(lay.n_cols, cost, np.zeros(lay.n_cols), upper, 0, none, none, np.array([]))
+        self.cost = cost
+        rows = _Rows()
+        tasks, robots = np.arange(n_t), np.arange(n_a)
+        for j in range(n_t):
+            rows.add(np.concatenate([lay.y(robots, j), lay.x(tasks, j)]), 1.0, 1.0, 1.0)
+        for j in range(n_t):
+            ends = lay.e(j, robots) if lay.closed else [lay.e(j)]
+            rows.add(np.concatenate([lay.x(j, tasks), ends]), 1.0, 1.0, 1.0)
+        for i in range(n_a):
+            rows.add(lay.y(i, tasks), 1.0, 0.0, 1.0)
+            if lay.closed:
+                rows.add(np.concatenate([lay.y(i, tasks), lay.e(tasks, i)]),
+                         np.concatenate([np.ones(n_t), -np.ones(n_t)]), 0.0, 0.0)
+        fleet = sep.required_entries(n_t, self.cap)
+        rows.add(np.arange(lay.x0), 1.0, float(fleet), float(n_a))
+        if lay.closed and n_a > 1:
+            for j in range(n_t):
+                for hh in range(n_a):
+                    others = robots[robots != hh]
+                    rows.add(np.concatenate([lay.y(others, j), [lay.e(j, hh)]]), 1.0, -np.inf,
+                             1.0)
+        rows.flush(h)
+        self.n_base_rows = h.getNumRow()
+        self.cut_keys: set[bytes] = set()
+        self.n_cuts = 0
+        self.pending = _Rows()
+
+    # ---- values and cuts -----------------------------------------------------------------
+    def split(self, v: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        lay = self.lay
+        y = v[: lay.x0].reshape(lay.n_a, lay.n_t)
+        x = v[lay.x0: lay.e0].reshape(lay.n_t, lay.n_t)
+        e = v[lay.e0:].reshape(lay.n_t, -1)
+        return y, x, e
+
+    def queue_set_cut(self, members: NDArray[np.int64]) -> bool:
+        """Queue the cut "routes enter ``members`` at least r(S) times"; False if already known."""
+        key = b"S" + np.sort(members).astype(np.int64).tobytes()
+        if key in self.cut_keys:
+            return False
+        self.cut_keys.add(key)
+        lay, n_t, s = self.lay, self.lay.n_t, len(members)
+        r = sep.required_entries(s, self.cap)
+        if s * s <= s * (lay.n_a + n_t - s):  # the sparser of two equivalent forms
+            jj, kk = np.meshgrid(members, members, indexing="ij")
+            mask = jj != kk
+            self.pending.add(lay.x(jj[mask], kk[mask]), 1.0, -np.inf, float(s - r))
+        else:
+            outside = np.setdiff1d(np.arange(n_t), members)
+            ii, jj = np.meshgrid(np.arange(lay.n_a), members, indexing="ij")
+            oo, mm = np.meshgrid(outside, members, indexing="ij")
+            idx = np.concatenate([lay.y(ii, jj).ravel(), lay.x(oo, mm).ravel()])
+            self.pending.add(idx, 1.0, float(r), np.inf)
+        return True
+
+    def queue_path_cut(self, start: int, path: Sequence[int], end: int) -> bool:
+        """Closed routes: forbid the route ``start -> path -> end`` when ``end != start``."""
+        key = b"P" + np.array([end, *path], dtype=np.int64).tobytes()
+        if key in self.cut_keys:
+            return False
+        self.cut_keys.add(key)
+        lay = self.lay
+        others = np.array([i for i in range(lay.n_a) if i != end], dtype=np.int64)
+        p = np.asarray(path, dtype=np.int64)
+        idx = np.concatenate([lay.y(others, p[0]), lay.x(p[:-1], p[1:]), [lay.e(p[-1], end)]])
+        self.pending.add(idx, 1.0, -np.inf, float(len(p)))
+        return True
+
+    def flush(self) -> int:
+        n = self.pending.flush(self.h)
+        self.n_cuts += n
+        return n
+
+    def separate_fractional(self, v: NDArray[np.float64], limit: int = 300) -> int:
+        """Queue violated set cuts for an LP point; return how many were queued."""
+        y, x, _ = self.split(v)
+        depot_in = y.sum(axis=0)
+        cands: list[NDArray[np.int64]] = list(sep.component_sets(x))
+        cands += sep.greedy_sets(x, self.cap)
+        if not any(sep.violation(s, x, self.cap) > _VIOL_TOL for s in cands):
+            cands += sep.flow_sets(x, depot_in, None)
+            if self.cap < self.lay.n_t:
+                cands += sep.flow_sets(x, depot_in, self.cap)
+        scored = [(sep.violation(s, x, self.cap), s) for s in cands]
+        scored = [(d, s) for d, s in scored if d > _VIOL_TOL and len(s) < self.lay.n_t + 1]
+        scored.sort(key=lambda t: -t[0])
+        n = 0
+        for _, s in scored:
+            if n >= limit:
+                break
+            n += self.queue_set_cut(s)
+        return n
+
+    def check_integer(self, v: NDArray[np.float64]) -> tuple[list[list[int]] | None, int]:
+        """Routes of an integer point if it is feasible, and how many cuts it gave (queued)."""
+        if np.max(np.abs(v - np.round(v)), initial=0.0) > _INT_TOL:
+            return None, 0
+        y, x, e = (np.round(a).astype(np.int64) for a in self.split(v))
+        lay, cap = self.lay, self.cap
+        succ = np.full(lay.n_t, -1, dtype=np.int64)
+        rows, cols = np.nonzero(x)
+        succ[rows] = cols
+        routes: list[list[int]] = [[] for _ in range(lay.n_a)]
+        seen = np.zeros(lay.n_t, dtype=bool)
+        n_cuts, ok = 0, True
+        for i, j0 in zip(*np.nonzero(y), strict=True):
+            j, route = int(j0), routes[int(i)]
+            while j >= 0 and not seen[j]:
+                seen[j] = True
+                route.append(j)
+                j = int(succ[j])
+            if len(route) > cap:
+                ok = False
+                arr = np.array(route, dtype=np.int64)
+                n_cuts += self.queue_set_cut(arr)
+                for a in range(len(arr) - cap):
+                    n_cuts += self.queue_set_cut(arr[a: a + cap + 1])
+            if lay.closed and route:
+                end = int(np.flatnonzero(e[route[-1]])[0]) if e[route[-1]].any() else int(i)
+                if end != int(i):
+                    ok = False
+                    n_cuts += self.queue_path_cut(int(i), route, end)
+        left = np.flatnonzero(~seen)
+        while left.size:
+            ok = False
+            cycle, j = [], int(left[0])
+            while j >= 0 and not seen[j]:
+                seen[j] = True
+                cycle.append(j)
+                j = int(succ[j])
+            n_cuts += self.queue_set_cut(np.array(cycle, dtype=np.int64))
+            left = np.flatnonzero(~seen)
+        return (routes if ok else None), n_cuts
+
+    def columns_of(self, routes: Sequence[Sequence[int]]) -> NDArray[np.float64]:
+        """The 0/1 column vector of a route set."""
+        lay = self.lay
+        v = np.zeros(lay.n_cols)
+        for i, r in enumerate(routes):
+            if not r:
+                continue
+            v[lay.y(i, r[0])] = 1.0
+            for a, b in zip(r[:-1], r[1:], strict=True):
+                v[lay.x(a, b)] = 1.0
+            v[lay.e(r[-1], i)] = 1.0
+        return v
+
+    def route_cost(self, routes: Sequence[Sequence[int]]) -> float:
+        return float(self.cost @ self.columns_of(routes))
+
+    # ---- solves ---------------------------------------------------------------------------
+    def set_time(self, deadline: float) -> None:
+        # HiGHS compares its time limit with the Highs object's cumulative run clock
+        left = max(deadline - time.perf_counter(), 1e-3)
+        self.h.setOptionValue("time_limit", float(self.h.getRunTime() + left))
+
+    def root(self, deadline: float, max_rounds: int) -> tuple[float, int]:
+        """LP cut loop; returns (proven LP bound, rounds)."""
+        h = self.h
+        history: list[float] = []
+        bound, rounds = -math.inf, 0
+        for rounds in range(1, max_rounds + 1):
+            self.set_time(deadline)
+            h.run()
+            if h.modelStatusToString(h.getModelStatus()) != "Optimal":
+                break
+            obj = h.getInfo().objective_function_value
+            bound = max(bound, obj)
+            history.append(obj)
+            if time.perf_counter() >= deadline:
+                break
+            if len(history) > 6 and history[-1] - history[-6] <= 1e-5 * max(1.0, abs(obj)):
+                break  # tailing off: branching does better from here
+            v = np.array(h.getSolution().col_value)
+            if self.separate_fractional(v) == 0:
+                break
+            self.flush()
+        return bound, rounds
+
+    def fix_by_reduced_cost(self, lp_bound: float, upper: float) -> int:
+        """Fix to 0 every arc that no solution cheaper than ``upper`` can use."""
+        h = self.h
+        sol = h.getSolution()
+        if not sol.dual_valid:
+            return 0
+        rc = np.array(sol.col_dual)
+        v = np.array(sol.col_value)
+        slack = upper - lp_bound + 1e-6 * max(1.0, abs(upper))
+        fix = np.flatnonzero((rc > slack) & (v < 1e-9))
+        if fix.size:
+            h.changeColsBounds(len(fix), fix.astype(np.int32), np.zeros(len(fix)),
+                               np.zeros(len(fix)))
+        return int(fix.size)
+
+
+def _local_search(inst: Instance, routes: list[list[int]], deadline: float) -> list[list[int]]:
+    """Relocate, swap and 2-opt moves (first improvement) until none helps or time is up."""
+    rt, tt, cap, closed = inst.robot_task, inst.task_task, inst.cap, inst.return_to_start
+
+    def length(i: int, r: list[int]) -> float:
+        if not r:
+            return 0.0
+        s = rt[i, r[0]] + sum(tt[a, b] for a, b in zip(r[:-1], r[1:], strict=True))
+        return float(s + (rt[i, r[-1]] if closed else 0.0))
+
+    routes = [list(r) for r in routes]
+    lens = [length(i, r) for i, r in enumerate(routes)]
+    improved = True
+    while improved and time.perf_counter() < deadline:
+        improved = False
+        for i, r in enumerate(routes):  # 2-opt inside each route (segment reversal)
+            for a in range(len(r)):
+                for b in range(a + 1, len(r)):
+                    cand = r[:a] + r[a:b + 1][::-1] + r[b + 1:]
+                    c = length(i, cand)
+                    if c < lens[i] - 1e-9:
+                        routes[i], lens[i], r, improved = cand, c, cand, True
+        for i in range(len(routes)):  # relocate one task anywhere
+            pos = 0
+            while pos < len(routes[i]):
+                t = routes[i][pos]
+                rest = routes[i][:pos] + routes[i][pos + 1:]
+                base = lens[i] - length(i, rest)
+                best = (1e-9, -1, -1)
+                for k, rk in enumerate(routes):
+                    target = rest if k == i else rk
+                    if k != i and len(rk) >= cap:
+                        continue
+                    lk = length(k, target)
+                    for q in range(len(target) + 1):
+                        gain = base - (length(k, target[:q] + [t] + target[q:]) - lk)
+                        if gain > best[0]:
+                            best = (gain, k, q)
+                if best[1] >= 0:
+                    _, k, q = best
+                    routes[i] = rest
+                    routes[k] = routes[k][:q] + [t] + routes[k][q:]
+                    lens[i], lens[k] = length(i, routes[i]), length(k, routes[k])
+                    improved = True
+                else:
+                    pos += 1
+            if time.perf_counter() >= deadline:
+                break
+    return routes
+
+
+def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int,
+         warm_start: Solution | None, options: dict[str, Any], mip: bool) -> Result:
+    t0 = time.perf_counter()
+    opts: MipOptions = parse_options(options, n_jobs, _EXTRA)
+    deadline = t0 + (time_limit if time_limit is not None else math.inf)
+    stage: dict[str, float] = {}
+    model = _Model(instance, opts.threads, seed)
+    h = model.h
+    stage["build"] = time.perf_counter() - t0
+
+    # incumbent: the warm start, or nearest + local search, whichever is cheaper
+    t1 = time.perf_counter()
+    best_routes: list[list[int]] | None = None
+    best_cost = math.inf
+    source = ""
+    cands: list[tuple[str, list[list[int]]]] = []
+    if warm_start is not None:
+        cands.append(("warm_start", [list(r) for r in warm_start.routes]))
+    if mip:
+        nr = nearest_routes(instance)
+        if opts.extra["local_search"]:
+            ls_deadline = min(deadline, time.perf_counter() + 0.05 * (time_limit or 20.0))
+            nr = _local_search(instance, nr, ls_deadline)
+        cands.append(("nearest+ls" if opts.extra["local_search"] else "nearest", nr))
+    for name, r in cands:
+        c = model.route_cost(r)
+        if c < best_cost - 1e-9:
+            best_routes, best_cost, source = r, c, name
+    stage["heuristic"] = time.perf_counter() - t1
+
+    t1 = time.perf_counter()
+    lp_bound, rounds = model.root(deadline, opts.extra["root_rounds"])
+    stage["root"] = time.perf_counter() - t1
+    lb = lp_bound
+    info: dict[str, Any] = {"model": "routing", "formulation": "two-index arcs + DFJ/rounded "
+                            "capacity cuts", "root_rounds": rounds, "root_bound": lp_bound,
+                            "mip_rel_gap": opts.mip_rel_gap, "threads": opts.threads,
+                            "incumbent_source": source}
+    if not mip:
+        model.flush()
+        return Result("lp-bound", Status.NO_SOLUTION, None, lower_bound=lp_bound,
+                      runtime_s=time.perf_counter() - t0, stage_times=stage, info=info)
+
+    fixed = model.fix_by_reduced_cost(lp_bound, best_cost) if math.isfinite(best_cost) else 0
+    info["fixed_by_reduced_cost"] = fixed
+    t1 = time.perf_counter()
+    import highspy
+
+    n = model.lay.n_cols
+    h.changeColsIntegrality(n, np.arange(n, dtype=np.int32),
+                            np.full(n, highspy.HighsVarType.kInteger.value, dtype=np.uint8))
+    h.setOptionValue("mip_rel_gap", opts.mip_rel_gap)
+    if opts.mip_max_nodes is not None:
+        h.setOptionValue("mip_max_nodes", opts.mip_max_nodes)
+    interrupt = opts.extra["interrupt_infeasible"]
+    state = {"cuts": 0, "found": 0, "infeasible": 0}
+    found_routes: list[tuple[float, list[list[int]]]] = []
+
+    def on_solution(e: Any) -> None:
+        v = np.asarray(e.data_out.mip_solution, dtype=np.float64)
+        if v.size != n:
+            return
+        state["found"] += 1
+        routes, k = model.check_integer(v)
+        if routes is None:
+            state["infeasible"] += 1
+            state["cuts"] += k
+            if interrupt and k > 0:
+                e.interrupt()
+        else:
+            found_routes.append((model.route_cost(routes), routes))
+
+    h.cbMipSolution.subscribe(on_solution)
+    proven, mip_rounds, nodes, hit_limit = False, 0, 0, ""
+    status_text = ""
+    while True:
+        mip_rounds += 1
+        model.flush()
+        if best_routes is not None:
+            cols = model.columns_of(best_routes)
+            h.setSolution(n, np.arange(n, dtype=np.int32), cols)
+        model.set_time(deadline)
+        h.run()
+        status_text = h.modelStatusToString(h.getModelStatus())
+        info_h = h.getInfo()
+        nodes += max(0, int(info_h.mip_node_count))
+        if status_text == "Infeasible" and best_routes is None:
+            break
+        if math.isfinite(info_h.mip_dual_bound):
+            # a relaxation's bound; HiGHS also reports the incumbent's cost when it is tight
+            lb = max(lb, min(info_h.mip_dual_bound, best_cost))
+        if info_h.primal_solution_status == 2:
+            v = np.array(h.getSolution().col_value)
+            routes, k = model.check_integer(v)
+            state["cuts"] += k
+            if routes is not None:
+                found_routes.append((model.route_cost(routes), routes))
+        for c, r in found_routes:
+            if c < best_cost - 1e-9:
+                best_cost, best_routes, source = c, r, "milp"
+        found_routes.clear()
+        if status_text == "Optimal" and not model.pending.lo:
+            if info_h.primal_solution_status == 2 and best_routes is not None:
+                proven = True
+                lb = max(lb, min(info_h.mip_dual_bound, best_cost))
+            break
+        if status_text not in ("Optimal", "Interrupted by user"):
+            hit_limit = status_text  # time, node ("Solution limit reached") or another limit
+            break
+        if time.perf_counter() >= deadline:
+            hit_limit = "Time limit reached"
+            break
+        if not model.pending.lo:
+            hit_limit = status_text  # interrupted without a cut: nothing left to add
+            break
+    h.cbMipSolution.unsubscribe(on_solution)
+    stage["branch_and_cut"] = time.perf_counter() - t1
+    model.flush()
+    if opts.write_model:
+        h.writeModel(opts.write_model)
+        info["model_file"] = opts.write_model
+
+    if best_routes is not None:
+        gap_abs = best_cost - lb
+        within = gap_abs <= opts.mip_rel_gap * abs(best_cost) + 1e-6
+        status = Status.OPTIMAL if (proven or within) else Status.FEASIBLE
+        lb = min(lb, best_cost)
+        solution: Solution | None = Solution(best_routes)
+    elif status_text == "Infeasible":
+        # cannot happen for a valid Instance (it rejects N_a * L_t < N_t); kept for safety
+        status, solution = Status.INFEASIBLE, None
+    else:
+        status, solution = Status.NO_SOLUTION, None
+    info.update({"objective": best_cost if best_routes is not None else None,
+                 "gap": (best_cost - lb) / lb if best_routes is not None and lb > 0 else None,
+                 "nodes": nodes, "mip_rounds": mip_rounds, "cuts": model.n_cuts,
+                 "integer_solutions_cut": state["infeasible"], "highs_status": status_text,
+                 "limit": hit_limit or None, "incumbent_source": source,
+                 "mip_dual_bound": lb})
+    return Result("milp", status, solution, lower_bound=lb if math.isfinite(lb) else None,
+                  runtime_s=time.perf_counter() - t0, stage_times=stage, info=info)
+
+
+def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
+               n_jobs: int = 1, warm_start: Solution | None = None, **options: Any) -> Result:
+    """Method ``milp``: the routing optimum (min total length), with a proven lower bound.
+
+    Parameters
+    ----------
+    instance
+        The problem; open routes unless ``instance.return_to_start``; cap ``L_t``.
+    seed
+        HiGHS ``random_seed``.
+    time_limit
+        Seconds for the whole run (root cuts, heuristic and branch and cut); ``None``: none.
+    n_jobs
+        Default for ``threads``.
+    warm_start
+        A feasible Solution: the run starts from it and never returns anything worse.
+    **options
+        ``mip_rel_gap`` (default ``1e-4``; ``optimal`` means proven within it), ``threads``,
+        ``mip_max_nodes`` (node limit per MIP round, deterministic), ``write_model`` (export the
+        final model, all cuts included, to ``.mps``/``.lp``: a relaxation whose optimum is the
+        routing optimum whenever the status is ``optimal``), ``interrupt_infeasible`` (stop a
+        MIP round at the first infeasible integer solution, default true), ``root_rounds``
+        (LP cut rounds, default 200), ``local_search`` (improve the nearest-neighbour
+        incumbent, default true).
+
+    Returns
+    -------
+    Result
+        ``optimal`` (proven within ``mip_rel_gap``), ``feasible`` (a limit was hit; the best
+        route set found, the warm start at worst, with the proven bound), or ``no_solution``.
+        ``info`` has ``gap``, ``nodes``, ``mip_rel_gap``, ``cuts``, ``root_bound`` and more.
+    """
+    return _run(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
+                warm_start=warm_start, options=dict(options), mip=True)
+
+
+def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1) -> float:
+    """A proven lower bound on the routing optimum: the LP relaxation with separated cuts.
+
+    Cheap at any size (an LP with ``N_t^2`` columns and the cut rounds the time allows); the
+    compare harness uses it for its gap column when the MILP is not run to the end.
+    """
+    if instance.n_tasks == 0:
+        return 0.0
+    res = _run(instance, seed=0, time_limit=time_limit, n_jobs=threads, warm_start=None,
+               options={}, mip=False)
+    lb = res.lower_bound
+    return float(lb) if lb is not None and math.isfinite(lb) else 0.0

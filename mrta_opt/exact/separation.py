@@ -1,0 +1,166 @@
+"""Separation of subtour (DFJ) and rounded capacity cuts for the routing MILP.
+
+Every cut here is about a set ``S`` of tasks and says "the routes enter ``S`` at least ``r(S)``
+times", with ``r(S) = max(1, ceil(|S| / L_t))``: one entry kills a subtour (DFJ), ``ceil(|S| / L_t)``
+entries are needed because one route carries at most ``L_t`` tasks (the rounded capacity cut of
+CVRP with unit demands). The routing model writes entries as ``|S| - x(A(S))``, where ``x(A(S))``
+is the flow on arcs inside ``S`` (every task is entered exactly once), so only the LP values of
+task-to-task arcs and of depot-to-task arcs are needed.
+
+Three separators, all heuristics for the rounded cut but exact where stated:
+
+* :func:`component_sets`: connected components of the LP support graph (the prototype's only one);
+* :func:`flow_sets`: exact separation of the *fractional* capacity cut ``in(S) >= |S| / L_t``
+  (and, with ``L_t`` infinite, of DFJ) by one max-flow per seed task, each set then checked
+  against its rounded right-hand side;
+* :func:`greedy_sets`: grow a set from each seed, adding the task most connected to it, and keep
+  every prefix whose rounded cut is violated (the shrink-free variant of CVRPSEP's greedy search).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from scipy.sparse.csgraph import connected_components, maximum_flow
+
+__all__ = ["component_sets", "flow_sets", "greedy_sets", "required_entries", "violation"]
+
+_EPS = 1e-6
+#: max-flow in scipy wants integer capacities; LP values are scaled by this and rounded down,
+#: which can only hide a violation of less than n * 1e-7, never invent one (sets are rechecked).
+_SCALE = 10_000_000
+
+
+def required_entries(size: int, cap: int) -> int:
+    """``r(S) = max(1, ceil(|S| / L_t))``: how many routes must enter a set of ``size`` tasks."""
+    return max(1, math.ceil(size / cap))
+
+
+def violation(members: NDArray[np.int64], xt: NDArray[np.float64], cap: int) -> float:
+    """``r(S) - in(S)`` for the task set ``members`` under task-arc flow ``xt`` (``> 0``: violated)."""
+    inside = float(xt[np.ix_(members, members)].sum())
+    return required_entries(len(members), cap) - (len(members) - inside)
+
+
+def component_sets(xt: NDArray[np.float64]) -> list[NDArray[np.int64]]:
+    """Connected components (ignoring direction) of the task-to-task support graph."""
+    n = xt.shape[0]
+    if n == 0:
+        return []
+    sym = sp.csr_matrix((xt + xt.T) > _EPS)
+    k, labels = connected_components(sym, directed=False)
+    if k <= 1:
+        return [np.arange(n, dtype=np.int64)]
+    return [np.flatnonzero(labels == c).astype(np.int64) for c in range(k)]
+
+
+def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int | None,
+              seeds: NDArray[np.int64] | None = None) -> list[NDArray[np.int64]]:
+    """Most violated fractional cut through each seed task, by max-flow.
+
+    The network has a source ``s`` (all depots merged), the tasks, and a sink ``t``. Arcs carry the
+    LP flow (``s -> j`` carries ``depot_in[j]``); each task ``v`` has an arc ``v -> t`` of capacity
+    ``1 / cap`` (``0`` for DFJ, ``cap=None``), and the seed's arc is made uncuttable. A cut whose
+    sink side holds the task set ``S`` costs ``in(S) + (N_t - |S|) / cap``, so the minimum cut
+    with the seed inside ``S`` is the most violated fractional cut containing the seed, exactly.
+    """
+    n = xt.shape[0]
+    if n == 0:
+        return []
+    s, t = n, n + 1
+    rows, cols = np.nonzero(xt > _EPS)
+    w = xt[rows, cols]
+    dj = np.flatnonzero(depot_in > _EPS)
+    unit = 0 if cap is None else _SCALE // cap
+    big = _SCALE * (n + 2)
+    seeds = np.arange(n, dtype=np.int64) if seeds is None else seeds
+    base_r = np.concatenate([rows, np.full(len(dj), s), np.arange(n)])
+    base_c = np.concatenate([cols, dj, np.full(n, t)])
+    base_w = np.concatenate([np.floor(w * _SCALE), np.floor(depot_in[dj] * _SCALE),
+                             np.full(n, unit, dtype=np.float64)]).astype(np.int64)
+    found: list[NDArray[np.int64]] = []
+    seen: set[bytes] = set()
+    for v in seeds:
+        wv = base_w.copy()
+        wv[len(rows) + len(dj) + int(v)] = big
+        g = sp.csr_matrix((wv.astype(np.int32), (base_r, base_c)), shape=(n + 2, n + 2))
+        g.sum_duplicates()
+        res = maximum_flow(g, s, t, method="dinic")
+        # the source side is everything reachable from s in the residual network; scipy's flow
+        # matrix is antisymmetric, so g - flow is the residual capacity of both arc directions
+        residual = (g - res.flow).tocsr()
+        residual.data = (residual.data > 0).astype(np.int8)
+        residual.eliminate_zeros()
+        reach = _reachable(residual, s)
+        members = np.flatnonzero(~reach[:n]).astype(np.int64)
+        if 0 < len(members) < n + 1:
+            key = members.tobytes()
+            if key not in seen:
+                seen.add(key)
+                found.append(members)
+    return found
+
+
+def _reachable(g: sp.csr_matrix, start: int) -> NDArray[np.bool_]:
+    seen = np.zeros(g.shape[0], dtype=bool)
+    seen[start] = True
+    stack = [start]
+    indptr, indices = g.indptr, g.indices
+    while stack:
+        u = stack.pop()
+        for v in indices[indptr[u]:indptr[u + 1]]:
+            if not seen[v]:
+                seen[v] = True
+                stack.append(int(v))
+    return seen
+
+
+def greedy_sets(xt: NDArray[np.float64], cap: int, max_sets: int = 400) -> list[NDArray[np.int64]]:
+    """Grow a set from every seed task, always adding the task most connected to it.
+
+    Every prefix whose rounded capacity (or DFJ) cut is violated is kept; per seed only the
+    most violated prefix and the smallest violated one are returned, which keeps the rounds small.
+    """
+    n = xt.shape[0]
+    if n < 2:
+        return []
+    sym = xt + xt.T
+    out: list[NDArray[np.int64]] = []
+    seen: set[bytes] = set()
+    for seed in range(n):
+        if np.all(sym[seed] <= _EPS):
+            continue
+        in_set = np.zeros(n, dtype=bool)
+        in_set[seed] = True
+        order = [seed]
+        conn = sym[seed].copy()
+        inside = 0.0
+        best_v, best_k = _EPS, -1
+        first_k = -1
+        for size in range(2, n):
+            conn_m = np.where(in_set, -1.0, conn)
+            u = int(conn_m.argmax())
+            if conn_m[u] <= _EPS:
+                break
+            inside += conn[u]
+            in_set[u] = True
+            order.append(u)
+            conn += sym[u]
+            viol = required_entries(size, cap) - (size - inside)
+            if viol > best_v:
+                best_v, best_k = viol, size
+            if viol > _EPS and first_k < 0:
+                first_k = size
+        for k in {best_k, first_k}:
+            if k > 0:
+                members = np.sort(np.array(order[:k], dtype=np.int64))
+                key = members.tobytes()
+                if key not in seen:
+                    seen.add(key)
+                    out.append(members)
+        if len(out) >= max_sets:
+            break
+    return out
