@@ -1,0 +1,445 @@
+"""``python -m mrta_opt.compare``: how good is the clustering method, really?
+
+Runs the paper's Table 1 cases with every method, one after the other in one worker process,
+and writes tidy tables (CSV, Markdown, LaTeX) and figures to ``results/``. Each finished
+(case, seed, method) is cached under ``results/.cache/``: an interrupted run loses nothing, and
+a rerun skips what is done. A method that crashes or hangs becomes a failure row.
+
+The MILP runs last for each instance, warm-started from the best heuristic solution, so every
+row gets a certified optimality gap ``(cost - best proven bound) / best proven bound``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import platform
+import sys
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .errors import InputError
+from .generate import PAPER_CASES, paper_case
+from .io import read_json, write_json
+from .methods import available_methods, solve
+from .solution import Solution
+
+__all__ = ["DEFAULT_METHODS", "RunConfig", "main", "run"]
+
+#: Routing methods in the order they run for each instance (milp last: it is warm-started).
+DEFAULT_METHODS = ("nearest", "assignment", "clustered-ga", "clustered-ls", "ortools", "ga",
+                   "milp")
+#: Imitation-learning methods, run on the fire scenario of the same case sizes.
+FIRE_METHODS = ("mmp", "clustered-mmp")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """What one harness run measures; validated once.
+
+    Parameters
+    ----------
+    cases
+        Table 1 case numbers.
+    seeds
+        Instance seeds (each also seeds the methods).
+    methods
+        Method names; unknown or not-installed ones are an error.
+    milp_time_limit
+        Seconds for the warm-started MILP per instance.
+    ortools_time_limit
+        Seconds of guided local search for ``ortools``.
+    ga_time_cap
+        Seconds the non-clustering GA may take to reach the clustered GA's cost.
+    n_jobs
+        Workers inside methods that parallelise (clustered GA); results do not depend on it.
+    hang_factor
+        A unit that runs longer than ``hang_factor * its time limit + 60`` s is killed and
+        recorded as a failure.
+    """
+
+    cases: tuple[int, ...] = (1, 2, 3, 4, 5)
+    seeds: tuple[int, ...] = (0, 1, 2)
+    methods: tuple[str, ...] = DEFAULT_METHODS + FIRE_METHODS
+    milp_time_limit: float = 20.0
+    ortools_time_limit: float = 5.0
+    ga_time_cap: float = 10.0
+    n_jobs: int = 1
+    hang_factor: float = 3.0
+
+    def __post_init__(self) -> None:
+        for c in self.cases:
+            if c not in PAPER_CASES:
+                raise InputError("cases", f"has {c!r}; expected numbers from {sorted(PAPER_CASES)}")
+        if not self.cases:
+            raise InputError("cases", "is empty")
+        if not self.seeds or any(s < 0 for s in self.seeds):
+            raise InputError("seeds", f"is {list(self.seeds)}; expected whole numbers >= 0")
+        have = set(available_methods())
+        for m in self.methods:
+            if m not in have:
+                raise InputError("methods", f"has {m!r}; available: {sorted(have)}")
+        for name in ("milp_time_limit", "ortools_time_limit", "ga_time_cap"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise InputError(name, f"is {v!r}; expected a positive number of seconds")
+
+    @classmethod
+    def quick(cls) -> RunConfig:
+        """Cases 1-2, one seed, short limits: a minute or less."""
+        have = set(available_methods())
+        methods = tuple(m for m in DEFAULT_METHODS + FIRE_METHODS if m in have)
+        return cls(cases=(1, 2), seeds=(0,), methods=methods, milp_time_limit=5.0,
+                   ortools_time_limit=1.0, ga_time_cap=3.0)
+
+    def time_limit_for(self, method: str) -> float | None:
+        """The time limit a method gets in this run."""
+        return {"milp": self.milp_time_limit, "ortools": self.ortools_time_limit,
+                "ga": self.ga_time_cap}.get(method)
+
+
+# ---------------------------------------------------------------- one unit of work (in a worker)
+
+def _versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for pkg in ("numpy", "scipy", "pandas", "scikit-learn", "ortools", "cvxpy", "highspy",
+                "numba"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "absent"
+    return out
+
+
+def machine() -> str:
+    """A one-line description of this machine, for the reports."""
+    import os
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+            f"{platform.system()} {platform.release()}")
+
+
+def _instance_for(case: int, seed: int, fire: bool) -> Any:
+    if fire:
+        from .imitation.scenario import fire_instance
+
+        n_t, n_a = PAPER_CASES[case]
+        return fire_instance(n_t, n_a, seed)
+    return paper_case(case, seed)
+
+
+def run_unit(case: int, seed: int, method: str, time_limit: float | None, n_jobs: int,
+             extra: dict[str, Any]) -> dict[str, Any]:
+    """Solve one (case, seed, method) and return a JSON-ready cache entry (row + routes)."""
+    fire = method in FIRE_METHODS
+    inst = _instance_for(case, seed, fire)
+    warm = extra.pop("warm_start", None)
+    warm_sol = Solution(warm) if warm is not None else None
+    t0 = time.perf_counter()
+    res = solve(inst, method, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
+                warm_start=warm_sol, **extra)
+    wall = time.perf_counter() - t0
+    row = res.to_record()
+    row.update(case=case, n_tasks=inst.n_tasks, n_robots=inst.n_robots,
+               cap=inst.max_tasks_per_robot, scenario="fire" if fire else "uniform",
+               time_limit_s=time_limit, wall_s=wall, error="")
+    return {"row": row,
+            "routes": res.solution.to_lists() if res.solution is not None else None,
+            "history": [list(h) for h in res.history]}
+
+
+# ---------------------------------------------------------------- the orchestrator (parent)
+
+@dataclass
+class _Worker:
+    """One worker process, replaced when a unit crashes it or hangs."""
+
+    pool: ProcessPoolExecutor | None = None
+    restarts: int = 0
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        if self.pool is None:
+            self.pool = ProcessPoolExecutor(max_workers=1)
+        return self.pool.submit(fn, *args)
+
+    def kill(self) -> None:
+        if self.pool is not None:
+            for p in list(getattr(self.pool, "_processes", {}).values()):
+                p.kill()
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = None
+            self.restarts += 1
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True)
+            self.pool = None
+
+
+def _key(case: int, seed: int, method: str, params: dict[str, Any]) -> str:
+    blob = json.dumps({"case": case, "seed": seed, "method": method, **params}, sort_keys=True)
+    return f"case{case}-seed{seed}-{method}-{hashlib.sha1(blob.encode()).hexdigest()[:10]}"
+
+
+@dataclass
+class _Cache:
+    folder: Path
+    hits: int = 0
+    entries: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        p = self.folder / f"{key}.json"
+        if p.exists():
+            try:
+                entry: dict[str, Any] = read_json(p)
+                self.hits += 1
+                return entry
+            except InputError:
+                return None  # a damaged cache file is simply redone
+        return None
+
+    def put(self, key: str, entry: dict[str, Any]) -> None:
+        write_json(self.folder / f"{key}.json", entry)
+
+
+def _failure(case: int, seed: int, method: str, time_limit: float | None, error: str,
+             status: str = "error") -> dict[str, Any]:
+    n_t, n_a = PAPER_CASES[case]
+    return {"row": {"case": case, "seed": seed, "method": method, "status": status,
+                    "n_tasks": n_t, "n_robots": n_a, "time_limit_s": time_limit,
+                    "checked": False, "error": error[-500:]},
+            "routes": None, "history": []}
+
+
+def run(config: RunConfig | None = None, out: str | Path | None = "results",
+        progress: bool = True, log: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """Run the harness and return one row per (case, seed, method).
+
+    Parameters
+    ----------
+    config
+        What to run; :class:`RunConfig` defaults when ``None``.
+    out
+        Folder for the cache, tables and figures; ``None`` keeps everything in memory (no
+        cache, no files).
+    progress
+        Show a progress bar with an ETA on stderr.
+    log
+        Where one-line notes go (default: stderr).
+    """
+    from tqdm.auto import tqdm
+
+    cfg = config or RunConfig()
+    say = log or (lambda s: print(s, file=sys.stderr))
+    out_dir = Path(out) if out is not None else None
+    cache = _Cache(out_dir / ".cache") if out_dir is not None else None
+    routing = [m for m in cfg.methods if m not in FIRE_METHODS]
+    fire = [m for m in cfg.methods if m in FIRE_METHODS]
+    units = [(c, s, m) for c in cfg.cases for s in cfg.seeds for m in routing + fire]
+    entries: dict[tuple[int, int, str], dict[str, Any]] = {}
+    worker = _Worker()
+    versions = _versions()
+    bar = tqdm(total=len(units), disable=not progress, unit="run", file=sys.stderr,
+               dynamic_ncols=True)
+    try:
+        for case, seed, method in units:
+            bar.set_description(f"case {case} seed {seed} {method:<13}")
+            tl = cfg.time_limit_for(method)
+            extra: dict[str, Any] = {}
+            if method == "ga" and (case, seed, "clustered-ga") in entries:
+                target = entries[(case, seed, "clustered-ga")]["row"].get("cost")
+                if target is not None:
+                    extra["target_cost"] = target
+            if method == "milp":
+                best = _best_routes(entries, case, seed)
+                if best is not None:
+                    extra["warm_start"] = best
+            params = {"time_limit": tl, "n_jobs": 1, **{k: v for k, v in extra.items()
+                                                        if k != "warm_start"},
+                      "warm_cost": _best_cost(entries, case, seed) if method == "milp" else None}
+            key = _key(case, seed, method, params)
+            entry = cache.get(key) if cache is not None else None
+            if entry is None:
+                entry = _run_guarded(worker, cfg, case, seed, method, tl, extra)
+                if cache is not None and entry["row"].get("status") != "error":
+                    cache.put(key, entry)
+            entries[(case, seed, method)] = entry
+            bar.update(1)
+    finally:
+        bar.close()
+        worker.close()
+    if cache is not None and cache.hits:
+        say(f"resumed: {cache.hits} of {len(units)} runs were already done (cache in "
+            f"{cache.folder})")
+    df = _frame(entries, versions)
+    if out_dir is not None:
+        from .report import write_report
+
+        write_report(df, entries, out_dir, cfg, machine=machine(),
+                     command=" ".join(["python -m mrta_opt.compare", *sys.argv[1:]]))
+    return df
+
+
+def _run_guarded(worker: _Worker, cfg: RunConfig, case: int, seed: int, method: str,
+                 tl: float | None, extra: dict[str, Any]) -> dict[str, Any]:
+    budget = cfg.hang_factor * (tl or 10.0) + 60.0
+    try:
+        fut = worker.submit(run_unit, case, seed, method, tl, cfg.n_jobs, dict(extra))
+        result: dict[str, Any] = fut.result(timeout=budget)
+        return result
+    except FutureTimeout:
+        worker.kill()
+        return _failure(case, seed, method, tl, f"killed after {budget:.0f} s (hung)", "hung")
+    except BrokenProcessPool:
+        worker.kill()
+        return _failure(case, seed, method, tl, "the worker process died (crash)", "crashed")
+    except Exception as e:  # a method's own exception, raised in the worker
+        return _failure(case, seed, method, tl,
+                        f"{type(e).__name__}: {e}\n{traceback.format_exc(limit=3)}")
+
+
+def _feasible_entries(entries: dict[tuple[int, int, str], dict[str, Any]], case: int,
+                      seed: int) -> list[dict[str, Any]]:
+    return [e for (c, s, m), e in entries.items()
+            if c == case and s == seed and m not in FIRE_METHODS and e["routes"] is not None
+            and e["row"].get("checked")]
+
+
+def _best_routes(entries: dict[tuple[int, int, str], dict[str, Any]], case: int,
+                 seed: int) -> list[list[int]] | None:
+    cands = _feasible_entries(entries, case, seed)
+    if not cands:
+        return None
+    best: list[list[int]] = min(cands, key=lambda e: e["row"]["cost"])["routes"]
+    return best
+
+
+def _best_cost(entries: dict[tuple[int, int, str], dict[str, Any]], case: int,
+               seed: int) -> float | None:
+    cands = _feasible_entries(entries, case, seed)
+    return round(min(e["row"]["cost"] for e in cands), 6) if cands else None
+
+
+def _frame(entries: dict[tuple[int, int, str], dict[str, Any]],
+           versions: dict[str, str]) -> pd.DataFrame:
+    """The tidy table, with the gap columns derived across methods of the same instance."""
+    df = pd.DataFrame([e["row"] for e in entries.values()])
+    if df.empty:
+        return df
+    for col in ("cost", "lower_bound", "runtime_s"):
+        if col not in df:
+            df[col] = float("nan")
+    df["cost"] = pd.to_numeric(df["cost"], errors="coerce")
+    df["lower_bound"] = pd.to_numeric(df["lower_bound"], errors="coerce")
+    routing = df["scenario"].fillna("uniform") != "fire" if "scenario" in df else True
+    grp = df[routing].groupby(["case", "seed"])
+    best_bound = grp["lower_bound"].max().rename("best_bound")
+    best_known = grp["cost"].min().rename("best_known")
+    df = df.join(best_bound, on=["case", "seed"]).join(best_known, on=["case", "seed"])
+    df.loc[~routing, ["best_bound", "best_known"]] = float("nan")
+    df["opt_gap"] = (df["cost"] - df["best_bound"]) / df["best_bound"]
+    df["gap_to_best_known"] = (df["cost"] - df["best_known"]) / df["best_known"]
+    # the paper's speedup: non-clustering GA time to reach the clustered GA's cost / clustered
+    ga_time = df[df["method"] == "ga"].set_index(["case", "seed"])["runtime_s"]
+    df["speedup_vs_ga"] = float("nan")
+    if not ga_time.empty:
+        idx = pd.MultiIndex.from_frame(df[["case", "seed"]])
+        ga_t = pd.Series(ga_time.reindex(idx).to_numpy(), index=df.index)
+        df["speedup_vs_ga"] = ga_t / pd.to_numeric(df["runtime_s"], errors="coerce")
+        df.loc[~routing, "speedup_vs_ga"] = float("nan")
+    for pkg, ver in versions.items():
+        df[f"version_{pkg}"] = ver
+    front = ["case", "seed", "method", "status", "n_tasks", "n_robots", "cost", "makespan",
+             "lower_bound", "best_bound", "opt_gap", "best_known", "gap_to_best_known",
+             "runtime_s", "speedup_vs_ga", "checked"]
+    cols = [c for c in front if c in df] + [c for c in df if c not in front]
+    return df[cols].sort_values(["case", "seed"], kind="stable").reset_index(drop=True)
+
+
+# ---------------------------------------------------------------- command line
+
+def _int_list(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers"
+                                         ) from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m mrta_opt.compare``."""
+    from .__main__ import _Parser
+
+    p = _Parser(prog="python -m mrta_opt.compare", description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true",
+                   help="cases 1-2, one seed, short limits (about a minute)")
+    p.add_argument("--cases", type=_int_list, default=None, help="e.g. 1,2,3 (default 1-5)")
+    p.add_argument("--seeds", type=_int_list, default=None, help="e.g. 0,1,2")
+    p.add_argument("--methods", type=lambda s: tuple(m for m in s.split(",") if m),
+                   default=None, help=f"default: {','.join(DEFAULT_METHODS + FIRE_METHODS)}")
+    p.add_argument("--time-limit", type=float, default=None,
+                   help="seconds for the warm-started MILP per instance")
+    p.add_argument("--ortools-time-limit", type=float, default=None)
+    p.add_argument("--ga-time-cap", type=float, default=None)
+    p.add_argument("--n-jobs", type=int, default=1)
+    p.add_argument("--out", default="results", help="output folder (default results/)")
+    p.add_argument("--no-progress", action="store_true")
+    return p
+
+
+def config_from_args(a: argparse.Namespace) -> RunConfig:
+    """Turn parsed arguments into a validated :class:`RunConfig`."""
+    base = RunConfig.quick() if a.quick else None
+    kw: dict[str, Any] = asdict(base) if base is not None else {}
+    if base is None:
+        have = set(available_methods())
+        kw["methods"] = tuple(m for m in DEFAULT_METHODS + FIRE_METHODS if m in have)
+    for arg, name in (("cases", "cases"), ("seeds", "seeds"), ("methods", "methods"),
+                      ("time_limit", "milp_time_limit"),
+                      ("ortools_time_limit", "ortools_time_limit"),
+                      ("ga_time_cap", "ga_time_cap"), ("n_jobs", "n_jobs")):
+        v = getattr(a, arg)
+        if v is not None:
+            kw[name] = v
+    return RunConfig(**kw)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``python -m mrta_opt.compare``; returns the exit status."""
+    a = build_parser().parse_args(argv)
+    try:
+        cfg = config_from_args(a)
+        t0 = time.perf_counter()
+        df = run(cfg, out=a.out, progress=not a.no_progress)
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    failed = df[df["status"].isin(["error", "hung", "crashed"])] if not df.empty else df
+    print(f"{len(df)} rows in {time.perf_counter() - t0:.0f} s; "
+          f"{len(failed)} failed; tables and figures in {a.out}/ (report.md)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
