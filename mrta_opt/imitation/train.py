@@ -1,0 +1,145 @@
+"""``python -m mrta_opt train-mmp``: train the MMP weights on expert demonstrations and save them.
+
+The defaults follow design MMP.md section 3: 10 noise-free demonstrations of 20 buildings and
+4 robots (200 decisions), the estimator's default settings; the result goes to
+``models/mmp_weights.json``, which the ``mmp`` and ``clustered-mmp`` methods load by default.
+Training is deterministic: the same arguments write the same file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from .expert import THETA_STAR, Expert, make_demonstrations
+from .mmp import MaxMarginPlanner
+from .weights import DEFAULT_WEIGHTS_PATH, LearnedWeights, save_weights
+
+__all__ = ["TrainConfig", "main", "train"]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """What to train on.
+
+    Parameters
+    ----------
+    n_demos
+        Training demonstrations (instances).
+    n_tasks, n_robots
+        Size of each training instance.
+    seed
+        Entropy of the demonstrations' SeedSequence.
+    tau
+        The expert's Gumbel noise scale.
+    max_epochs, lam, loss_scale, step0
+        Passed to :class:`~mrta_opt.imitation.mmp.MaxMarginPlanner`.
+    """
+
+    n_demos: int = 10
+    n_tasks: int = 20
+    n_robots: int = 4
+    seed: int = 0
+    tau: float = 0.0
+    max_epochs: int = 500
+    lam: float = 1e-3
+    loss_scale: float = 0.02
+    step0: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name, low in (("n_demos", 1), ("n_tasks", 1), ("n_robots", 1), ("seed", 0),
+                          ("max_epochs", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise InputError(name, f"is {v!r}; expected a whole number >= {low}")
+        Expert(tau=self.tau)  # validates tau
+
+
+def train(config: TrainConfig | None = None) -> tuple[MaxMarginPlanner, LearnedWeights]:
+    """Make the demonstrations, fit the estimator, and describe the result.
+
+    Returns
+    -------
+    estimator, learned
+        The fitted :class:`~mrta_opt.imitation.mmp.MaxMarginPlanner` and the
+        :class:`~mrta_opt.imitation.weights.LearnedWeights` to save.
+    """
+    cfg = config if config is not None else TrainConfig()
+    expert = Expert(tau=cfg.tau)
+    demos = make_demonstrations(cfg.n_demos, cfg.n_tasks, cfg.n_robots, cfg.seed, expert=expert)
+    est = MaxMarginPlanner(max_epochs=cfg.max_epochs, lam=cfg.lam, loss_scale=cfg.loss_scale,
+                           step0=cfg.step0)
+    est.fit(demos)
+    w = est.weights_
+    theta = np.asarray(THETA_STAR)
+    cos = float(w @ theta / (np.linalg.norm(w) * np.linalg.norm(theta))) if w.any() else 0.0
+    training = {
+        "n_demos": cfg.n_demos,
+        "n_tasks": cfg.n_tasks,
+        "n_robots": cfg.n_robots,
+        "n_decisions": est.n_decisions_,
+        "demo_seed": cfg.seed,
+        "expert_theta": list(expert.theta),
+        "expert_tau": cfg.tau,
+        "n_iter": est.n_iter_,
+        "converged": est.converged_,
+        "train_objective": est.train_objective_,
+        "train_agreement": est.score(demos),
+        "cosine_to_expert": cos,
+    }
+    params = {k: v for k, v in est.get_params().items() if k != "features"}
+    learned = LearnedWeights(w.copy(), cfg.seed, training, params)
+    return est, learned
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m mrta_opt train-mmp",
+                                description=__doc__.splitlines()[0] if __doc__ else None)
+    d = TrainConfig()
+    p.add_argument("--n-demos", type=int, default=d.n_demos, help="training instances")
+    p.add_argument("--tasks", type=int, default=d.n_tasks, help="buildings per instance")
+    p.add_argument("--robots", type=int, default=d.n_robots, help="robots per instance")
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--tau", type=float, default=d.tau, help="expert Gumbel noise scale")
+    p.add_argument("--max-epochs", type=int, default=d.max_epochs)
+    p.add_argument("--lam", type=float, default=d.lam, help="L2 regularisation")
+    p.add_argument("--loss-scale", type=float, default=d.loss_scale, help="Hamming margin l0")
+    p.add_argument("--step0", type=float, default=d.step0, help="alpha_0 of alpha_0/sqrt(t)")
+    p.add_argument("-o", "--output", default=str(DEFAULT_WEIGHTS_PATH),
+                   help="weights file (default: models/mmp_weights.json)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``train-mmp``; returns the exit status (2 on a bad argument, as the CLI does)."""
+    try:
+        a = _parser().parse_args(list(argv) if argv is not None else sys.argv[1:])
+    except SystemExit as e:  # argparse's own exit (2 on errors, 0 on --help)
+        return int(e.code) if isinstance(e.code, int) else 2
+    if not (math.isfinite(a.tau) and math.isfinite(a.lam)):
+        print("error: tau and lam must be finite", file=sys.stderr)
+        return 2
+    try:
+        cfg = TrainConfig(n_demos=a.n_demos, n_tasks=a.tasks, n_robots=a.robots, seed=a.seed,
+                          tau=a.tau, max_epochs=a.max_epochs, lam=a.lam,
+                          loss_scale=a.loss_scale, step0=a.step0)
+        t0 = time.perf_counter()
+        est, learned = train(cfg)
+        seconds = time.perf_counter() - t0
+        path = save_weights(learned, a.output)
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    tr = learned.training
+    print(f"wrote {path}: w = {np.round(learned.weights, 6).tolist()} after {est.n_iter_} epochs "
+          f"({'converged' if est.converged_ else 'epoch limit'}), {tr['n_decisions']} decisions, "
+          f"train agreement {tr['train_agreement']:.3f}, cosine to theta* "
+          f"{tr['cosine_to_expert']:.5f}; {seconds:.3f} s")
+    return 0
