@@ -64,9 +64,9 @@ class RunConfig:
         Seconds the non-clustering GA may take to reach the clustered GA's cost.
     n_jobs
         Workers inside methods that parallelise (clustered GA); results do not depend on it.
-    hang_factor
-        A unit that runs longer than ``hang_factor * its time limit + 60`` s is killed and
-        recorded as a failure.
+    hang_factor, hang_grace_s
+        A unit that runs longer than ``hang_factor * its time limit + hang_grace_s`` seconds
+        is killed and recorded as a failure row.
     """
 
     cases: tuple[int, ...] = (1, 2, 3, 4, 5)
@@ -77,6 +77,7 @@ class RunConfig:
     ga_time_cap: float = 10.0
     n_jobs: int = 1
     hang_factor: float = 3.0
+    hang_grace_s: float = 60.0
 
     def __post_init__(self) -> None:
         for c in self.cases:
@@ -303,7 +304,7 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
 
 def _run_guarded(worker: _Worker, cfg: RunConfig, case: int, seed: int, method: str,
                  tl: float | None, extra: dict[str, Any]) -> dict[str, Any]:
-    budget = cfg.hang_factor * (tl or 10.0) + 60.0
+    budget = cfg.hang_factor * (tl or 10.0) + cfg.hang_grace_s
     try:
         fut = worker.submit(run_unit, case, seed, method, tl, cfg.n_jobs, dict(extra))
         result: dict[str, Any] = fut.result(timeout=budget)

@@ -86,7 +86,7 @@ def speedup_table(df: pd.DataFrame) -> pd.DataFrame:
         ga_time_s=("runtime_s_ga", "mean"),
         clustered_cost=("cost_clustered", "mean"),
         ga_cost=("cost_ga", "mean"),
-        reached_share=("reached", lambda s: float(pd.Series(s, dtype=float).mean())),
+        reached_share=("reached", lambda s: float(np.mean(np.asarray(s, dtype=float)))),
         mean_speedup=("speedup", "mean"),
         max_speedup=("speedup", "max"),
     )
@@ -250,8 +250,8 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
     names: list[str] = []
     seed0 = int(df["seed"].min())
     for case in (1, 2):
-        pair = [(m, entries.get((case, seed0, m))) for m in ("clustered-ga", "ga")]
-        pair = [(m, e) for m, e in pair if e is not None and e["routes"] is not None]
+        pair = [(m, entries[(case, seed0, m)]) for m in ("clustered-ga", "ga")
+                if (case, seed0, m) in entries and entries[(case, seed0, m)]["routes"]]
         if not pair:
             continue
         inst = paper_case(case, seed0)
@@ -277,10 +277,10 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
     if not ok.empty:
         ok["runtime"] = _col(ok, "runtime_s")
         fig, ax = plt.subplots(figsize=(7, 4.5))
-        for m, g in ok.groupby("method"):
+        for method, g in ok.groupby("method"):
             t = g.groupby("case").agg(n=("n_tasks", "first"), a=("n_robots", "first"),
                                       t=("runtime", "mean"))
-            ax.plot(range(len(t)), t["t"], "o-", label=m)
+            ax.plot(range(len(t)), t["t"], "o-", label=str(method))
             ax.set_xticks(range(len(t)),
                           [f"{int(n)}/{int(a)}" for n, a in zip(t["n"], t["a"], strict=True)])
         ax.set_yscale("log")

@@ -1,0 +1,93 @@
+"""The compare harness: tidy rows, resumable runs, failure rows, atomic tables."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from mrta_opt import Result, Status
+from mrta_opt.compare import RunConfig, main, run
+from mrta_opt.methods import register
+
+FAST = RunConfig(cases=(1,), seeds=(0, 1), methods=("nearest", "ortools"), ortools_time_limit=0.5)
+
+
+def test_rows_are_tidy_and_checked(tmp_path: Path) -> None:
+    """One row per (case, seed, method), each feasible and checked, with gap columns."""
+    df = run(FAST, out=tmp_path, progress=False)
+    assert len(df) == 4
+    assert set(df["method"]) == {"nearest", "ortools"}
+    assert df["checked"].all()
+    assert (df["gap_to_best_known"] >= -1e-12).all()
+    assert (df.groupby("seed")["gap_to_best_known"].min().abs() < 1e-12).all()
+    for name in ("runs.csv", "gap.csv", "report.md", "tables.tex"):
+        assert (tmp_path / name).exists()
+    back = pd.read_csv(tmp_path / "runs.csv")
+    assert len(back) == 4 and "version_highspy" in back
+
+
+def test_rerun_resumes_from_the_cache(tmp_path: Path) -> None:
+    """A second run with the same settings solves nothing again and gives the same table."""
+    first = run(FAST, out=tmp_path, progress=False)
+    notes: list[str] = []
+    second = run(FAST, out=tmp_path, progress=False, log=notes.append)
+    assert any("4 of 4 runs were already done" in n for n in notes)
+    pd.testing.assert_series_equal(first["cost"], second["cost"])
+
+
+def test_a_crashing_method_becomes_a_failure_row(tmp_path: Path) -> None:
+    """A method that raises is recorded with its error, and the run goes on."""
+
+    def boom(instance, **_):  # type: ignore[no-untyped-def]
+        raise RuntimeError("solver exploded")
+
+    register("boom-test", boom)
+    cfg = RunConfig(cases=(1,), seeds=(0,), methods=("boom-test", "nearest"))
+    df = run(cfg, out=tmp_path, progress=False)
+    row = df[df["method"] == "boom-test"].iloc[0]
+    assert row["status"] == "error" and "solver exploded" in row["error"]
+    assert df[df["method"] == "nearest"].iloc[0]["status"] == "feasible"
+
+
+def test_a_hanging_method_is_killed(tmp_path: Path) -> None:
+    """A method that does not return within its budget is killed and recorded as hung."""
+
+    def sleepy(instance, **_):  # type: ignore[no-untyped-def]
+        time.sleep(60)
+        return Result("sleepy", Status.NO_SOLUTION)
+
+    register("sleepy-test", sleepy)
+    cfg = RunConfig(cases=(1,), seeds=(0,), methods=("sleepy-test", "nearest"), hang_factor=0,
+                    hang_grace_s=1.0)
+    t0 = time.perf_counter()
+    df = run(cfg, out=None, progress=False)
+    assert time.perf_counter() - t0 < 30
+    assert df[df["method"] == "sleepy-test"].iloc[0]["status"] == "hung"
+    assert df[df["method"] == "nearest"].iloc[0]["status"] == "feasible"
+
+
+def test_interrupted_table_write_keeps_the_previous_file(tmp_path: Path, monkeypatch) -> None:
+    """If the run dies while writing tables, the previous runs.csv is still whole."""
+    run(FAST, out=tmp_path, progress=False)
+    before = (tmp_path / "runs.csv").read_bytes()
+
+    def interrupted(src: str, dst: str) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run(FAST, out=tmp_path, progress=False)
+    assert (tmp_path / "runs.csv").read_bytes() == before
+
+
+def test_bad_arguments_exit_2(tmp_path: Path, capsys) -> None:
+    """An unknown case or method is refused with exit 2, naming it, and writes nothing."""
+    assert main(["--cases", "7", "--out", str(tmp_path / "x")]) == 2
+    assert "cases: has 7" in capsys.readouterr().err
+    assert main(["--methods", "nearest,magic", "--out", str(tmp_path / "x")]) == 2
+    assert "methods: has 'magic'" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
