@@ -56,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--max-tasks-per-robot", type=str, default="default",
                    help="L_t: a number, 'none' for no cap, or 'default' = ceil(1.5 N_t / N_a)")
     g.add_argument("--return-to-start", action="store_true", help="closed routes")
+    g.add_argument("--scenario", choices=("uniform", "fire"), default="uniform",
+                   help="fire: buildings with size and health in a 100 x 100 arena (paper, sec. 7)")
     g.add_argument("--name", default=None)
     g.add_argument("-o", "--output", required=True)
 
@@ -102,9 +104,18 @@ def _generate(a: argparse.Namespace) -> int:
     from .generate import uniform
     from .io import write_instance
 
-    inst = uniform(a.tasks, a.robots, a.seed, box=a.box,
-                   max_tasks_per_robot=_cap_arg(a.max_tasks_per_robot),  # type: ignore[arg-type]
-                   return_to_start=a.return_to_start, name=a.name)
+    cap = _cap_arg(a.max_tasks_per_robot)
+    if a.scenario == "fire":
+        from .imitation.scenario import fire_instance
+
+        inst = fire_instance(a.tasks, a.robots, a.seed, name=a.name,
+                             max_tasks_per_robot=None if cap == "default" else cap)  # type: ignore[arg-type]
+        if a.return_to_start:
+            inst = inst.with_(return_to_start=True)
+    else:
+        inst = uniform(a.tasks, a.robots, a.seed, box=a.box,
+                       max_tasks_per_robot=cap,  # type: ignore[arg-type]
+                       return_to_start=a.return_to_start, name=a.name)
     write_instance(inst, a.output)
     print(f"wrote {a.output}: {inst.n_tasks} tasks, {inst.n_robots} robots, "
           f"max_tasks_per_robot={inst.max_tasks_per_robot}")

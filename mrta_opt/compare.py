@@ -143,10 +143,9 @@ def machine() -> str:
 
 def _instance_for(case: int, seed: int, fire: bool) -> Any:
     if fire:
-        from .imitation.scenario import fire_instance
+        from .imitation.scenario import fire_case
 
-        n_t, n_a = PAPER_CASES[case]
-        return fire_instance(n_t, n_a, seed)
+        return fire_case(case, seed)
     return paper_case(case, seed)
 
 

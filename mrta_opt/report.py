@@ -35,6 +35,7 @@ PAPER: dict[str, list[float]] = {
 }
 
 FAILED = ("error", "hung", "crashed")
+PROFIT = "average_profit_per_robot"
 
 
 def _num(s: pd.Series) -> pd.Series:
@@ -136,9 +137,9 @@ def paper_tables(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
         })
         out["table5_mmp_profit"] = table({
             "non-clustering MMP average profit, paper": paper("mmp_profit"),
-            "non-clustering MMP average profit, ours": ours("mmp", "avg_profit"),
+            "non-clustering MMP average profit, ours": ours("mmp", PROFIT),
             "clustering MMP average profit, paper": paper("clustered_mmp_profit"),
-            "clustering MMP average profit, ours": ours("clustered-mmp", "avg_profit"),
+            "clustering MMP average profit, ours": ours("clustered-mmp", PROFIT),
         })
     return out
 
@@ -183,9 +184,9 @@ def claims_table(df: pd.DataFrame) -> pd.DataFrame:
             "verdict": "holds" if best >= 10 else "holds, smaller" if best > 1 else "does not hold",
         })
     ok = df[~df["status"].isin(FAILED)]
-    if {"mmp", "clustered-mmp"} <= set(ok["method"]) and "avg_profit" in ok:
-        m = ok[ok["method"] == "mmp"].groupby("case")["avg_profit"].mean()
-        c = ok[ok["method"] == "clustered-mmp"].groupby("case")["avg_profit"].mean()
+    if {"mmp", "clustered-mmp"} <= set(ok["method"]) and PROFIT in ok:
+        m = ok[ok["method"] == "mmp"].groupby("case")[PROFIT].mean()
+        c = ok[ok["method"] == "clustered-mmp"].groupby("case")[PROFIT].mean()
         ratio = (c / m).dropna()
         lo = float(ratio.min()) if not ratio.empty else float("nan")
         rows.append({
