@@ -228,7 +228,7 @@ def _failure(case: int, seed: int, method: str, time_limit: float | None, error:
     n_t, n_a = PAPER_CASES[case]
     return {"row": {"case": case, "seed": seed, "method": method, "status": status,
                     "n_tasks": n_t, "n_robots": n_a, "time_limit_s": time_limit,
-                    "checked": False, "error": error[-500:]},
+                    "checked": False, "error": error[:800]},
             "routes": None, "history": []}
 
 

@@ -13,21 +13,31 @@ from mrta_opt import Result, Status
 from mrta_opt.compare import RunConfig, main, run
 from mrta_opt.methods import register
 
-FAST = RunConfig(cases=(1,), seeds=(0, 1), methods=("nearest", "ortools"), ortools_time_limit=0.5)
+FAST = RunConfig(cases=(1,), seeds=(0, 1), methods=("nearest", "ortools", "milp"),
+                 ortools_time_limit=0.5, milp_time_limit=20)
 
 
 def test_rows_are_tidy_and_checked(tmp_path: Path) -> None:
     """One row per (case, seed, method), each feasible and checked, with gap columns."""
     df = run(FAST, out=tmp_path, progress=False)
-    assert len(df) == 4
-    assert set(df["method"]) == {"nearest", "ortools"}
+    assert len(df) == 6
+    assert set(df["method"]) == {"nearest", "ortools", "milp"}
     assert df["checked"].all()
     assert (df["gap_to_best_known"] >= -1e-12).all()
     assert (df.groupby("seed")["gap_to_best_known"].min().abs() < 1e-12).all()
     for name in ("runs.csv", "gap.csv", "report.md", "tables.tex"):
         assert (tmp_path / name).exists()
     back = pd.read_csv(tmp_path / "runs.csv")
-    assert len(back) == 4 and "version_highspy" in back
+    assert len(back) == 6 and "version_highspy" in back
+
+
+def test_no_heuristic_row_beats_a_proven_bound(tmp_path: Path) -> None:
+    """Every row's cost is at least the instance's best proven lower bound (case 1 is solved)."""
+    df = run(FAST, out=tmp_path, progress=False)
+    milp = df[df["method"] == "milp"]
+    assert (milp["status"] == "optimal").all()
+    assert (df["cost"] >= df["best_bound"] * (1 - 1e-9)).all()
+    assert (df["opt_gap"] >= -1e-9).all()
 
 
 def test_rerun_resumes_from_the_cache(tmp_path: Path) -> None:
@@ -35,7 +45,7 @@ def test_rerun_resumes_from_the_cache(tmp_path: Path) -> None:
     first = run(FAST, out=tmp_path, progress=False)
     notes: list[str] = []
     second = run(FAST, out=tmp_path, progress=False, log=notes.append)
-    assert any("4 of 4 runs were already done" in n for n in notes)
+    assert any("6 of 6 runs were already done" in n for n in notes)
     pd.testing.assert_series_equal(first["cost"], second["cost"])
 
 
