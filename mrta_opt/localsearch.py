@@ -167,7 +167,7 @@ def neighbour_lists(instance: Instance, n_tasks_near: int, n_starts_near: int) -
 
 
 @numba.njit(cache=True)
-def _node(rt, rl, r, i, n_t, n_a):  # type: ignore[no-untyped-def]
+def _node(rt, rl, r, i, n_t, n_a):
     if i < 0:
         return n_t + r
     if i >= rl[r]:
@@ -176,7 +176,7 @@ def _node(rt, rl, r, i, n_t, n_a):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True)
-def _cost(d, rt, rl, n_t, n_a):  # type: ignore[no-untyped-def]
+def _cost(d, rt, rl, n_t, n_a):
     total = 0.0
     for r in range(n_a):
         prev = n_t + r
@@ -188,7 +188,7 @@ def _cost(d, rt, rl, n_t, n_a):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True)
-def _store(r, buf, n, rt, rl, route_of, pos_of):  # type: ignore[no-untyped-def]
+def _store(r, buf, n, rt, rl, route_of, pos_of):
     for i in range(n):
         rt[r, i] = buf[i]
         route_of[buf[i]] = r
@@ -199,7 +199,7 @@ def _store(r, buf, n, rt, rl, route_of, pos_of):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True)
-def _index(rt, rl, route_of, pos_of):  # type: ignore[no-untyped-def]
+def _index(rt, rl, route_of, pos_of):
     for r in range(rl.shape[0]):
         for i in range(rl[r]):
             route_of[rt[r, i]] = r
@@ -207,7 +207,7 @@ def _index(rt, rl, route_of, pos_of):  # type: ignore[no-untyped-def]
 
 
 @numba.njit(cache=True)
-def _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl, route_of, pos_of, b1, b2):  # type: ignore[no-untyped-def]
+def _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl, route_of, pos_of, b1, b2):
     # ru: ... pA [A] nA ...  ->  ... pA [B'] nA ...;  rv: ... v [B] nB ... -> ... v [A'] nB ...
     n = 0
     for i in range(iu):
@@ -234,7 +234,7 @@ def _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl, route_of, pos_of, b1
 
 
 @numba.njit(cache=True)
-def _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2):  # type: ignore[no-untyped-def]
+def _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2):
     # ru = ru[:cu+1] + rv[cv+1:], rv = rv[:cv+1] + ru[cu+1:]
     n = 0
     for i in range(cu + 1):
@@ -255,7 +255,7 @@ def _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2):  # type: ign
 
 
 @numba.njit(cache=True)
-def _apply_reverse(r, i, j, rt, rl, route_of, pos_of, b1):  # type: ignore[no-untyped-def]
+def _apply_reverse(r, i, j, rt, rl, route_of, pos_of, b1):
     # reverse positions i..j inclusive
     n = rl[r]
     for k in range(n):
@@ -266,7 +266,7 @@ def _apply_reverse(r, i, j, rt, rl, route_of, pos_of, b1):  # type: ignore[no-un
 
 
 @numba.njit(cache=True)
-def _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1):  # type: ignore[no-untyped-def]
+def _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1):
     # move segment [iu, iu+la) of route r to just after position iv (iv outside the segment)
     n = 0
     if iv < iu:
@@ -299,7 +299,7 @@ def _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1):  # type
 
 
 @numba.njit(cache=True)
-def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, b1, b2):  # type: ignore[no-untyped-def]
+def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, b1, b2):
     """Apply the first improving move between task ``u`` and node ``v``; return its gain."""
     ru = route_of[u]
     iu = pos_of[u]
@@ -452,7 +452,7 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
 
 @numba.njit(cache=True)
 def _descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, order,
-             lastmod, lasttest, clock, b1, b2):  # type: ignore[no-untyped-def]
+             lastmod, lasttest, clock, b1, b2):
     """First-improvement descent to a local optimum; returns the total gain and move count."""
     gain = 0.0
     n_moves = 0
@@ -487,7 +487,7 @@ def _descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
 
 @numba.njit(cache=True)
 def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, lastmod, clock,
-                   removed, b1):  # type: ignore[no-untyped-def]
+                   removed, b1):
     c = rng.integers(0, n_t)
     removed[0] = c
     for k in range(q - 1):
@@ -548,7 +548,7 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
 
 @numba.njit(cache=True)
 def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, ruin_min,
-            ruin_max, threshold, state, best_rt, best_rl, trace):  # type: ignore[no-untyped-def]
+            ruin_max, threshold, state, best_rt, best_rl, trace):
     """Run ``n_iter`` rounds of ruin-recreate + descent from ``rt``, continuing ``state``.
 
     ``state`` = [rounds done, total rounds, best cost, current cost, descended]. ``rt``/``rl``
@@ -625,7 +625,7 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
 
 
 def route_cost(instance: Instance, routes: list[list[int]]) -> float:
-    """Total cost of ``routes`` on the search's node matrix (a fast check, not the independent one)."""
+    """Total cost of ``routes`` on the search's node matrix (fast; not the independent check)."""
     st = RouteState.from_routes(routes, instance.cap)
     return float(_cost(node_matrix(instance), st.rt, st.rl, instance.n_tasks, instance.n_robots))
 

@@ -1,0 +1,190 @@
+"""Tests of the compiled local search (mrta_opt.localsearch) and method clustered-ls."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+
+import numpy as np
+import pytest
+
+from mrta_opt import Instance, paper_case, uniform
+from mrta_opt.constructive import nearest_routes
+from mrta_opt.errors import InputError
+from mrta_opt.localsearch import MOVES, LSParams, improve_routes
+from mrta_opt.methods import solve
+from mrta_opt.solution import Solution, evaluate
+
+HAS_PIPELINE = importlib.util.find_spec("mrta_opt.pipeline") is not None
+needs_pipeline = pytest.mark.skipif(not HAS_PIPELINE, reason="mrta_opt.pipeline not there yet")
+
+#: Share of the tiny instances on which clustered-ls must hit the brute-force optimum; 59 of 60
+#: did when this was written, so 0.9 leaves room for a different rng stream, not for a bug.
+MIN_OPTIMAL_SHARE = 0.9
+
+
+def brute_force_cost(inst: Instance) -> float:
+    """The routing optimum by Held-Karp per robot, then an exact subset partition over robots."""
+    n_t, n_a, cap = inst.n_tasks, inst.n_robots, inst.cap
+    tt, rt = inst.task_task, inst.robot_task
+    size = 1 << n_t
+    path = np.full((n_a, size), np.inf)
+    for r in range(n_a):
+        h = np.full((size, n_t), np.inf)
+        for j in range(n_t):
+            h[1 << j, j] = rt[r, j]
+        for s in range(1, size):
+            for j in range(n_t):
+                if h[s, j] == np.inf:
+                    continue
+                for k in range(n_t):
+                    if not s >> k & 1:
+                        h[s | 1 << k, k] = min(h[s | 1 << k, k], h[s, j] + tt[j, k])
+        path[r, 0] = 0.0
+        home = rt[r] if inst.return_to_start else np.zeros(n_t)
+        for s in range(1, size):
+            if bin(s).count("1") <= cap:
+                path[r, s] = np.min(h[s] + home)
+    best = path[0].copy()
+    for r in range(1, n_a):
+        nxt = np.full(size, np.inf)
+        for s in range(size):
+            t = s
+            while True:
+                nxt[s] = min(nxt[s], best[s ^ t] + path[r, t])
+                if t == 0:
+                    break
+                t = (t - 1) & s
+        best = nxt
+    return float(best[size - 1])
+
+
+def tiny_instances(count: int) -> list[Instance]:
+    """Random instances of 4-8 tasks, 1-3 robots, caps from tight to none, a third closed."""
+    rng = np.random.default_rng(123)
+    out = []
+    for k in range(count):
+        n_t = int(rng.integers(4, 9))
+        n_a = int(rng.integers(1, 4))
+        cap = int(rng.integers(-(-n_t // n_a), n_t + 1))
+        out.append(uniform(n_t, n_a, seed=k, max_tasks_per_robot=cap,
+                           return_to_start=k % 3 == 0))
+    return out
+
+
+def test_brute_force_matches_hand_checked_line(line: Instance) -> None:
+    """The test's own oracle finds the obvious 0 -> 1 -> 2 -> 3 path on the line (cost 3)."""
+    assert brute_force_cost(line) == pytest.approx(3.0)
+
+
+def test_improve_routes_never_worse_than_start(case1: Instance) -> None:
+    """From the greedy start the search returns a feasible route set no costlier than it."""
+    start = nearest_routes(case1)
+    routes, info = improve_routes(case1, start, np.random.default_rng(0),
+                                  LSParams(ils_iterations=50))
+    before = evaluate(case1, Solution(start)).cost
+    ev = evaluate(case1, Solution(routes))
+    assert ev.feasible
+    assert ev.cost <= before + 1e-9
+    assert info["final_cost"] == pytest.approx(ev.cost)
+    assert info["descent_cost"] <= info["start_cost"] + 1e-9
+
+
+@pytest.mark.parametrize("move", MOVES)
+def test_each_move_alone_keeps_routes_feasible(move: str) -> None:
+    """Every move family on its own leaves a feasible route set within the cap, open or closed."""
+    for closed in (False, True):
+        inst = uniform(40, 5, seed=7, max_tasks_per_robot=9, return_to_start=closed)
+        routes, info = improve_routes(inst, nearest_routes(inst), np.random.default_rng(1),
+                                      LSParams(ils_iterations=20, moves=(move,)))
+        ev = evaluate(inst, Solution(routes))
+        assert ev.feasible, ev.reason
+        assert info["final_cost"] == pytest.approx(ev.cost)
+
+
+def test_solution_from_method_is_feasible_and_checked(case1: Instance) -> None:
+    """Through methods.solve the result passes the independent check, for open and closed routes."""
+    for inst in (case1, case1.with_(return_to_start=True)):
+        res = solve(inst, "clustered-ls", seed=0, start="nearest", ils_iterations=100)
+        assert res.checked
+        assert evaluate(inst, res.solution).feasible
+
+
+def test_tight_cap_respected() -> None:
+    """With L_t = ceil(N_t / N_a) every route stays within the cap."""
+    inst = uniform(60, 7, seed=2, max_tasks_per_robot=math.ceil(60 / 7))
+    res = solve(inst, "clustered-ls", seed=0, start="nearest", ils_iterations=200)
+    assert max(len(r) for r in res.solution.routes) <= inst.cap
+    assert res.checked
+
+
+def test_same_seed_same_result() -> None:
+    """Two runs with one seed give identical routes; another seed is allowed to differ."""
+    inst = paper_case(2, 1)
+    a = solve(inst, "clustered-ls", seed=4, start="nearest", ils_iterations=300)
+    b = solve(inst, "clustered-ls", seed=4, start="nearest", ils_iterations=300)
+    assert a.solution == b.solution
+    assert a.cost == b.cost
+
+
+def test_warm_start_used_when_cheaper(case1: Instance) -> None:
+    """A warm start cheaper than the start method's routes becomes the starting point."""
+    good = solve(case1, "clustered-ls", seed=0, start="nearest").solution
+    res = solve(case1, "clustered-ls", seed=1, start="nearest", warm_start=good,
+                ils_iterations=0)
+    assert res.info["started_from"] == "warm_start"
+    assert res.cost <= evaluate(case1, good).cost + 1e-9
+
+
+def test_info_and_stage_times(case1: Instance) -> None:
+    """The result records the start's cost, the final cost and a time for each stage."""
+    res = solve(case1, "clustered-ls", seed=0, start="nearest", ils_iterations=10)
+    assert res.info["final_cost"] == pytest.approx(res.cost)
+    assert res.info["nearest_cost"] >= res.cost - 1e-9
+    assert {"nearest", "local_search"} <= set(res.stage_times)
+
+
+def test_unknown_option_and_bad_params_rejected(case1: Instance) -> None:
+    """Misspelt options and out-of-range settings raise InputError naming the field."""
+    with pytest.raises(InputError, match="option"):
+        solve(case1, "clustered-ls", start="nearest", ils_iteration=5)
+    with pytest.raises(InputError, match="start"):
+        solve(case1, "clustered-ls", start="kmeans")
+    with pytest.raises(InputError, match="moves"):
+        LSParams(moves=("relocate", "teleport"))
+    with pytest.raises(InputError, match="ruin_max"):
+        LSParams(ruin_min=5, ruin_max=2)
+
+
+def test_tiny_instances_never_below_and_mostly_at_optimum() -> None:
+    """On 40 instances of <= 8 tasks: never below the brute-force optimum, at it on >= 90%."""
+    insts = tiny_instances(40)
+    hits = 0
+    for inst in insts:
+        opt = brute_force_cost(inst)
+        res = solve(inst, "clustered-ls", seed=0, start="nearest")
+        assert res.cost >= opt - 1e-7 * max(1.0, opt)
+        hits += math.isclose(res.cost, opt, rel_tol=1e-7, abs_tol=1e-7)
+    assert hits >= MIN_OPTIMAL_SHARE * len(insts)
+
+
+@needs_pipeline
+def test_never_worse_than_clustered_ga(case1: Instance) -> None:
+    """The default start is the clustered GA, and the result is never costlier than it."""
+    for seed in (0, 1):
+        res = solve(case1, "clustered-ls", seed=seed)
+        assert res.info["started_from"] == "clustered-ga"
+        assert res.cost <= res.info["clustered_ga_cost"] + 1e-9
+
+
+@needs_pipeline
+def test_tiny_instances_from_clustered_ga() -> None:
+    """From the GA's start, tiny instances are also never below and mostly at the optimum."""
+    insts = [i for i in tiny_instances(15) if i.n_robots > 1]
+    hits = 0
+    for inst in insts:
+        opt = brute_force_cost(inst)
+        res = solve(inst, "clustered-ls", seed=0)
+        assert res.cost >= opt - 1e-7 * max(1.0, opt)
+        hits += math.isclose(res.cost, opt, rel_tol=1e-7, abs_tol=1e-7)
+    assert hits >= MIN_OPTIMAL_SHARE * len(insts)
