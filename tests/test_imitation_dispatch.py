@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mrta_opt import InputError, Instance, evaluate
 from mrta_opt.imitation.dispatch import plan, plan_partitioned
@@ -112,3 +114,17 @@ def test_recorded_decisions_are_consistent() -> None:
     np.testing.assert_array_equal(counts, np.arange(15, 0, -1))
     for t in range(15):
         assert taken[t] == p.routes[d.robots[t]][d.order[t]]
+
+
+@settings(derandomize=True, max_examples=40, deadline=None)
+@given(n_t=st.integers(0, 30), n_a=st.integers(1, 6), seed=st.integers(0, 10_000),
+       slack=st.integers(0, 3), capped=st.booleans(),
+       w=st.lists(st.floats(-10, 10), min_size=3, max_size=3))
+def test_property_every_allocation_feasible(n_t, n_a, seed, slack, capped, w) -> None:
+    """For any weights, sizes and cap, plan() assigns every task once within the cap, and
+    plan_partitioned() with a cap-respecting owner map does too."""
+    cap = max(1, -(-n_t // n_a) + slack) if capped else None
+    inst = fire_instance(n_t, n_a, seed, max_tasks_per_robot=cap)
+    assert evaluate(inst, plan(inst, w).solution()).feasible
+    owner = np.arange(n_t) % n_a  # round robin: at most ceil(n_t / n_a) <= cap each
+    assert evaluate(inst, plan_partitioned(inst, w, owner).solution()).feasible
