@@ -11,6 +11,10 @@ Three kinds of numbers, kept apart:
   decision regret under the expert's noise-free utility, the cosine between ``w`` and ``theta*``
   (the scale of ``w`` is not identified), and in rollout the fraction of tasks given to the same
   robot as in the expert's own rollout.
+
+The cases are the paper's Table 1 sizes (``mrta_opt.generate.PAPER_CASES``: 20x4, 50x8,
+100x10, 200x15, 200x25), not the (100, 12) and (150, 20) of the design's section 4, so the
+tables line up column for column with the paper's Tables 4 and 5.
 """
 
 from __future__ import annotations
