@@ -1,0 +1,202 @@
+"""GA operators on permutation chromosomes: pure, compiled with numba, randomness passed in.
+
+Every function that draws takes a :class:`numpy.random.Generator` ``rng`` as an argument (numba
+drives the generator's own bit stream, so a run is reproducible from its seed and shares nothing
+global). Each randomised operator has a deterministic twin taking the positions explicitly
+(``pmx_cut``, ``swap_at``, ...), which the tests use on worked examples. The operators never
+modify their inputs; they return new arrays.
+
+Chromosomes are ``int64`` arrays holding a permutation of ``0..m-1`` (task numbers local to the
+chromosome).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "insertion",
+    "insertion_at",
+    "mutate",
+    "pmx",
+    "pmx_cut",
+    "reversion",
+    "reversion_at",
+    "route_cost",
+    "swap",
+    "swap_at",
+    "tournament",
+    "two_points",
+]
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def two_points(n: int, rng: np.random.Generator) -> tuple[int, int]:
+    """Two distinct positions ``i < j`` in ``[0, n)``, uniformly; requires ``n >= 2``."""
+    i = rng.integers(0, n)
+    j = rng.integers(0, n - 1)
+    if j >= i:
+        j += 1
+    if i > j:
+        i, j = j, i
+    return i, j
+
+
+@_jit
+def tournament(fitness: NDArray[np.float64], size: int, rng: np.random.Generator) -> int:
+    """Index of the fittest (lowest cost) of ``size`` individuals drawn with replacement."""
+    n = fitness.shape[0]
+    best = rng.integers(0, n)
+    for _ in range(size - 1):
+        c = rng.integers(0, n)
+        if fitness[c] < fitness[best]:
+            best = c
+    return best
+
+
+@_jit
+def pmx_cut(p1: NDArray[np.int64], p2: NDArray[np.int64], a: int, b: int) -> NDArray[np.int64]:
+    """Partially matched crossover (Goldberg and Lingle 1985), segment ``[a, b)`` from ``p1``.
+
+    The child takes ``p1[a:b]`` in place; each value of ``p2[a:b]`` not yet in the child goes to
+    the position found by following the mapping ``p1[j] -> position of p1[j] in p2`` out of the
+    segment; the remaining positions are copied from ``p2``.
+    """
+    n = p1.shape[0]
+    child = np.full(n, -1, dtype=np.int64)
+    pos2 = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        pos2[p2[i]] = i
+    in_child = np.zeros(n, dtype=np.bool_)
+    for i in range(a, b):
+        child[i] = p1[i]
+        in_child[p1[i]] = True
+    for i in range(a, b):
+        v = p2[i]
+        if in_child[v]:
+            continue
+        j = i
+        while a <= j < b:
+            j = pos2[p1[j]]
+        child[j] = v
+        in_child[v] = True
+    for i in range(n):
+        if child[i] < 0:
+            child[i] = p2[i]
+    return child
+
+
+@_jit
+def pmx(
+    p1: NDArray[np.int64], p2: NDArray[np.int64], rng: np.random.Generator
+) -> NDArray[np.int64]:
+    """:func:`pmx_cut` at two random distinct cut points (a copy of ``p1`` when ``len < 2``)."""
+    n = p1.shape[0]
+    if n < 2:
+        return p1.copy()
+    a, b = two_points(n + 1, rng)
+    return pmx_cut(p1, p2, a, b)
+
+
+@_jit
+def swap_at(p: NDArray[np.int64], i: int, j: int) -> NDArray[np.int64]:
+    """Fig. 1a: exchange the genes at positions ``i`` and ``j``."""
+    c = p.copy()
+    c[i], c[j] = p[j], p[i]
+    return c
+
+
+@_jit
+def reversion_at(p: NDArray[np.int64], i: int, j: int) -> NDArray[np.int64]:
+    """Fig. 1b: reverse the swath ``p[i..j]`` (inclusive, ``i <= j``)."""
+    c = p.copy()
+    for k in range(j - i + 1):
+        c[i + k] = p[j - k]
+    return c
+
+
+@_jit
+def insertion_at(p: NDArray[np.int64], i: int, j: int) -> NDArray[np.int64]:
+    """Fig. 1c: take the gene at position ``i`` out and put it back at position ``j``."""
+    n = p.shape[0]
+    c = np.empty(n, dtype=np.int64)
+    v = p[i]
+    k = 0
+    for s in range(n):
+        if s == i:
+            continue
+        if k == j:
+            c[k] = v
+            k += 1
+        c[k] = p[s]
+        k += 1
+    if k == j:
+        c[k] = v
+    return c
+
+
+@_jit
+def swap(p: NDArray[np.int64], rng: np.random.Generator) -> NDArray[np.int64]:
+    """:func:`swap_at` two random distinct positions."""
+    if p.shape[0] < 2:
+        return p.copy()
+    i, j = two_points(p.shape[0], rng)
+    return swap_at(p, i, j)
+
+
+@_jit
+def reversion(p: NDArray[np.int64], rng: np.random.Generator) -> NDArray[np.int64]:
+    """:func:`reversion_at` a random swath of at least two genes."""
+    if p.shape[0] < 2:
+        return p.copy()
+    i, j = two_points(p.shape[0], rng)
+    return reversion_at(p, i, j)
+
+
+@_jit
+def insertion(p: NDArray[np.int64], rng: np.random.Generator) -> NDArray[np.int64]:
+    """:func:`insertion_at` a random gene moved to a random other position."""
+    n = p.shape[0]
+    if n < 2:
+        return p.copy()
+    i = rng.integers(0, n)
+    j = rng.integers(0, n - 1)
+    if j >= i:
+        j += 1
+    return insertion_at(p, i, j)
+
+
+@_jit
+def mutate(
+    p: NDArray[np.int64], rng: np.random.Generator, w_swap: float, w_reversion: float
+) -> NDArray[np.int64]:
+    """One of swap / reversion / insertion, with probabilities ``w_swap``, ``w_reversion`` and
+    ``1 - w_swap - w_reversion``."""
+    u = rng.random()
+    if u < w_swap:
+        return swap(p, rng)
+    if u < w_swap + w_reversion:
+        return reversion(p, rng)
+    return insertion(p, rng)
+
+
+@_jit
+def route_cost(perm: NDArray[np.int64], dist: NDArray[np.float64], closed: bool) -> float:
+    """Length of the route visiting ``perm`` in order; ``dist`` is ``(m+1, m+1)`` with the robot's
+    start as node 0 and task ``t`` as node ``t + 1``; ``closed`` adds the leg back to the start."""
+    n = perm.shape[0]
+    if n == 0:
+        return 0.0
+    prev = 0
+    total = 0.0
+    for k in range(n):
+        cur = perm[k] + 1
+        total += dist[prev, cur]
+        prev = cur
+    if closed:
+        total += dist[prev, 0]
+    return total
