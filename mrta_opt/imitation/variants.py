@@ -67,7 +67,8 @@ def resolve_weights(options: dict[str, Any]) -> tuple[NDArray[np.float64], str]:
         return learned.weights, learned.source
     if DEFAULT_WEIGHTS_PATH.exists():
         learned = load_weights(DEFAULT_WEIGHTS_PATH)
-        return learned.weights, learned.source
+        # the project-relative name, so reports carry no machine path
+        return learned.weights, "models/mmp_weights.json"
     from .train import train
 
     _, learned = train()
