@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from .operators import mutate, pmx_cut, route_cost, tournament, two_points
-from .termination import Criterion, StopState, default_rule, safe_steps
+from .termination import Criterion, StopState, default_rule, fired, safe_steps
 
 __all__ = ["GAParams", "RouteGAResult", "local_distances", "solve_route"]
 
@@ -294,7 +294,7 @@ def solve_route(
     while it < prm.max_iterations:
         state = StopState(it, nfe, best, time.perf_counter() - t0, it - last_imp, m)
         if it > 0 and crit(state):
-            stopped_by = type(crit).__name__
+            stopped_by = fired(crit, state) or type(crit).__name__
             break
         # generations the criterion certainly allows run in one compiled call; the run is the same
         # generation for generation as checking after each one

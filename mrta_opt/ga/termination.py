@@ -37,6 +37,7 @@ __all__ = [
     "TargetCost",
     "calibrate",
     "default_rule",
+    "fired",
     "load_rule",
     "main",
     "safe_steps",
@@ -81,6 +82,17 @@ Criterion = Callable[[StopState], bool]
 
 #: Generations between checks for criteria that cannot say when they will fire (wall clock).
 CHECK_EVERY = 8
+
+
+def fired(criterion: Criterion, state: StopState) -> str:
+    """The class name of the (first member) criterion that says stop, or ``""``."""
+    if isinstance(criterion, MultipleCriteria):
+        for c in criterion.criteria:
+            name = fired(c, state)
+            if name:
+                return name
+        return ""
+    return type(criterion).__name__ if criterion(state) else ""
 
 
 def safe_steps(criterion: Criterion, state: StopState) -> int:
