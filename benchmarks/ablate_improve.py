@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -39,6 +40,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--cases", default="2,3,4,5")
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--start", default=None, help="clustered-ga or nearest (default: GA if there)")
+    ap.add_argument("--base", default="", help="LSParams overrides for the base, e.g. "
+                                               "max_segment=2,ruin_max=20")
+    ap.add_argument("--only", default="", help="comma-separated variant names to run")
+    ap.add_argument("--reps", type=int, default=2, help="search seeds per instance")
+    ap.add_argument("--reference", default=None,
+                    help='JSON {"case-seed": cost} of reference costs (e.g. OR-Tools 30 s)')
     args = ap.parse_args(argv)
     import importlib.util
 
@@ -46,31 +53,47 @@ def main(argv: list[str] | None = None) -> None:
                            else "nearest")
     cases = [int(c) for c in args.cases.split(",")]
     seeds = [int(s) for s in args.seeds.split(",")]
-    vs = variants(LSParams())
+    over = {k: int(v) if v.isdigit() else float(v)
+            for k, v in (kv.split("=") for kv in args.base.split(",") if kv)}
+    vs = variants(LSParams(**over))  # type: ignore[arg-type]
+    if args.only:
+        vs = {k: v for k, v in vs.items() if k == "default" or k in args.only.split(",")}
     # compile once before timing anything
     warm = paper_case(1, 0)
     improve_routes(warm, solve(warm, "nearest").solution.routes, np.random.default_rng(0),
                    LSParams(ils_iterations=5))
+    import json
+
+    ref = json.loads(Path(args.reference).read_text()) if args.reference else None
+    vs_ref: dict[str, list[float]] = {k: [] for k in vs}
     rel: dict[str, list[float]] = {k: [] for k in vs}
     secs: dict[str, list[float]] = {k: [] for k in vs}
     for case in cases:
         for seed in seeds:
             inst = paper_case(case, seed)
             routes = solve(inst, start, seed=seed).solution.routes
-            costs = {}
-            for name, p in vs.items():
-                t = time.perf_counter()
-                _, info = improve_routes(inst, routes, np.random.default_rng(seed), p)
-                secs[name].append(time.perf_counter() - t)
-                costs[name] = info["final_cost"]
-            for name in vs:
-                rel[name].append(costs[name] / costs["default"])
+            for rep in range(args.reps):
+                costs = {}
+                for name, p in vs.items():
+                    t = time.perf_counter()
+                    _, info = improve_routes(inst, routes, np.random.default_rng([seed, rep]), p)
+                    secs[name].append(time.perf_counter() - t)
+                    costs[name] = info["final_cost"]
+                for name in vs:
+                    rel[name].append(costs[name] / costs["default"])
+                    if ref is not None:
+                        vs_ref[name].append(costs[name] / ref[f"{case}-{seed}"])
         print(f"case {case} done", flush=True)
     print(f"start: {start}; cases {cases}; seeds {seeds}")
-    print(f"{'variant':<20} {'cost/default mean':>18} {'max':>8} {'time s mean':>12}")
+    head = f"{'variant':<20} {'cost/default mean':>18} {'max':>8} {'time s mean':>12}"
+    print(head + (f" {'cost/ref mean':>14} {'max':>8}" if ref else ""))
     for name in vs:
         r = np.array(rel[name])
-        print(f"{name:<20} {r.mean():>18.4f} {r.max():>8.4f} {np.mean(secs[name]):>12.4f}")
+        line = f"{name:<20} {r.mean():>18.4f} {r.max():>8.4f} {np.mean(secs[name]):>12.4f}"
+        if ref:
+            q = np.array(vs_ref[name])
+            line += f" {q.mean():>14.4f} {q.max():>8.4f}"
+        print(line)
 
 
 if __name__ == "__main__":

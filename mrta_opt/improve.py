@@ -66,8 +66,9 @@ def solve_clustered_ls(
     seed
         Seeds the clustered GA (as given) and the improvement (its own stream spawned from it).
     time_limit
-        Seconds for the whole solve, a cap only: the improvement stops starting new rounds when
-        it runs out. ``None`` runs the full round budget.
+        Seconds for the whole solve, a cap only: the start method gets half of it, and the
+        improvement stops starting new rounds when it runs out. ``None`` runs the full round
+        budget.
     n_jobs
         Passed to the clustered GA.
     warm_start
@@ -106,7 +107,9 @@ def solve_clustered_ls(
     ga_opts = dict(ga_options or {})
     deadline = None if time_limit is None else t0 + time_limit
 
-    base = _start(instance, start, seed, time_limit, n_jobs, ga_opts)
+    # the start gets half of a time limit at most, so the repair always has time left
+    base = _start(instance, start, seed, None if time_limit is None else 0.5 * time_limit,
+                  n_jobs, ga_opts)
     t_start = time.perf_counter() - t0
     assert base.solution is not None and base.cost is not None
     routes = base.solution.routes

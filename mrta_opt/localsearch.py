@@ -67,10 +67,12 @@ class LSParams:
 
     n_neighbours: int = 12
     n_start_neighbours: int = 3
-    max_segment: int = 3
+    # 2 rather than 3, and ruin up to 20 tasks rather than 12: both measured better and no
+    # slower on Table 1 cases 2-5 (benchmarks/ablate_improve.py)
+    max_segment: int = 2
     ils_iterations: int = 1000
     ruin_min: int = 3
-    ruin_max: int = 12
+    ruin_max: int = 20
     accept_threshold: float = 0.01
     moves: tuple[str, ...] = MOVES
 
