@@ -46,6 +46,7 @@ is used.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Sequence
@@ -65,10 +66,12 @@ from ._highs import MipOptions, parse_options, threads_for
 
 __all__ = ["lower_bound", "solve_milp"]
 
+_log = logging.getLogger(__name__)
+
 _INT_TOL = 1e-5
 _VIOL_TOL = 1e-4
 _EXTRA = {"interrupt_infeasible": (bool, True), "root_rounds": (int, 200),
-          "local_search": (bool, True)}
+          "local_search": (bool, True), "flow": (bool, True)}
 
 
 @dataclass
@@ -78,6 +81,7 @@ class _Layout:
     n_a: int
     n_t: int
     closed: bool
+    flow: bool = False
 
     @property
     def x0(self) -> int:
@@ -88,8 +92,17 @@ class _Layout:
         return self.x0 + self.n_t * self.n_t
 
     @property
-    def n_cols(self) -> int:
+    def n_arcs(self) -> int:
+        """Arc columns (binary); flow columns, if any, follow them."""
         return self.e0 + self.n_t * (self.n_a if self.closed else 1)
+
+    @property
+    def n_cols(self) -> int:
+        return self.n_arcs + (self.n_arcs - self.x0 if self.flow else 0)
+
+    def f(self, arc_col: Any) -> Any:
+        """The flow column of a task-to-task or end arc column."""
+        return self.n_arcs + np.asarray(arc_col) - self.x0
 
     def y(self, i: Any, j: Any) -> Any:
         return np.asarray(i) * self.n_t + np.asarray(j)
@@ -125,7 +138,9 @@ class _Rows:
             starts = np.cumsum([0] + [len(a) for a in self.idx[:-1]]).astype(np.int32)
             idx = np.concatenate(self.idx).astype(np.int32)
             val = np.concatenate(self.val)
-            h.addRows(n, np.array(self.lo), np.array(self.hi), len(idx), starts, idx, val)
+            status = h.addRows(n, np.array(self.lo), np.array(self.hi), len(idx), starts, idx, val)
+            if status.name != "kOk":  # a duplicate index would make HiGHS drop every row
+                raise RuntimeError(f"HiGHS addRows failed: {status}")
         self.lo.clear()
         self.hi.clear()
         self.idx.clear()
@@ -136,13 +151,13 @@ class _Rows:
 class _Model:
     """The routing MILP in a fresh :class:`highspy.Highs`, and its cut bookkeeping."""
 
-    def __init__(self, instance: Instance, threads: int, seed: int) -> None:
+    def __init__(self, instance: Instance, threads: int, seed: int, flow: bool) -> None:
         import highspy
 
         self.inst = instance
         self.cap = instance.cap
         n_a, n_t = instance.n_robots, instance.n_tasks
-        self.lay = lay = _Layout(n_a, n_t, instance.return_to_start)
+        self.lay = lay = _Layout(n_a, n_t, instance.return_to_start, flow)
         self.h = h = highspy.Highs()
         h.silent()
         h.setOptionValue("threads", threads_for(threads))
@@ -151,11 +166,14 @@ class _Model:
         cost[: lay.x0] = instance.robot_task.ravel()
         cost[lay.x0: lay.e0] = instance.task_task.ravel()
         if lay.closed:
-            cost[lay.e0:] = instance.robot_task.T.ravel()
+            cost[lay.e0: lay.n_arcs] = instance.robot_task.T.ravel()
         upper = np.ones(lay.n_cols)
         upper[lay.x(np.arange(n_t), np.arange(n_t))] = 0.0
         if self.cap == 1:
             upper[lay.x0: lay.e0] = 0.0
+        if flow:
+            upper[lay.n_arcs:] = float(self.cap)
+            upper[lay.f(lay.x(np.arange(n_t), np.arange(n_t)))] = 0.0
         none = np.array([], dtype=np.int32)
         h.addCols(lay.n_cols, cost, np.zeros(lay.n_cols), upper, 0, none, none, np.array([]))
         self.cost = cost
@@ -179,6 +197,23 @@ class _Model:
                     others = robots[robots != hh]
                     rows.add(np.concatenate([lay.y(others, j), [lay.e(j, hh)]]), 1.0, -np.inf,
                              1.0)
+        if flow:
+            # single-commodity flow: the flow leaving task j counts the route's tasks up to j,
+            # so it grows by one per task (no subtour can carry it) and stays <= L_t
+            for j in range(n_t):
+                others = tasks[tasks != j]
+                outs = np.concatenate([lay.x(j, others), np.atleast_1d(lay.e(j, robots)
+                                                                      if lay.closed else lay.e(j))])
+                ins = lay.x(others, j)
+                rows.add(np.concatenate([lay.f(outs), lay.f(ins)]),
+                         np.concatenate([np.ones(len(outs)), -np.ones(len(ins))]), 1.0, 1.0)
+            arcs = np.arange(lay.x0, lay.n_arcs)
+            jj = (arcs - lay.x0) // n_t
+            kk = (arcs - lay.x0) % n_t
+            limit = np.where(arcs < lay.e0, self.cap - 1.0, float(self.cap))
+            keep = (arcs >= lay.e0) | (jj != kk)
+            for a, lim in zip(arcs[keep], limit[keep], strict=True):
+                rows.add([lay.f(a), a], [1.0, -lim], -np.inf, 0.0)
         rows.flush(h)
         self.n_base_rows = h.getNumRow()
         self.cut_keys: set[bytes] = set()
@@ -190,7 +225,7 @@ class _Model:
         lay = self.lay
         y = v[: lay.x0].reshape(lay.n_a, lay.n_t)
         x = v[lay.x0: lay.e0].reshape(lay.n_t, lay.n_t)
-        e = v[lay.e0:].reshape(lay.n_t, -1)
+        e = v[lay.e0: lay.n_arcs].reshape(lay.n_t, -1)
         return y, x, e
 
     def queue_set_cut(self, members: NDArray[np.int64]) -> bool:
@@ -231,28 +266,69 @@ class _Model:
         self.n_cuts += n
         return n
 
+    def queue_weighted_cut(self, members: NDArray[np.int64]) -> bool:
+        """Queue ``L y(D, S) + (L - 1) x(S', S) >= |S|`` (see :func:`.separation.weighted_violation`)."""
+        key = b"W" + np.sort(members).astype(np.int64).tobytes()
+        if key in self.cut_keys:
+            return False
+        self.cut_keys.add(key)
+        lay, n_t, s, cap = self.lay, self.lay.n_t, len(members), self.cap
+        ii, jj = np.meshgrid(np.arange(lay.n_a), members, indexing="ij")
+        ys = lay.y(ii, jj).ravel()
+        if s <= n_t - s:
+            # the same cut through the degree equations: y(D, S) - (L - 1) x(A(S)) >= (2 - L)|S|
+            aa, bb = np.meshgrid(members, members, indexing="ij")
+            mask = aa != bb
+            idx = np.concatenate([ys, lay.x(aa[mask], bb[mask])])
+            val = np.concatenate([np.ones(len(ys)), np.full(int(mask.sum()), -(cap - 1.0))])
+            self.pending.add(idx, val, float((2 - cap) * s), np.inf)
+        else:
+            outside = np.setdiff1d(np.arange(n_t), members)
+            oo, mm = np.meshgrid(outside, members, indexing="ij")
+            xs = lay.x(oo, mm).ravel()
+            idx = np.concatenate([ys, xs])
+            val = np.concatenate([np.full(len(ys), float(cap)), np.full(len(xs), cap - 1.0)])
+            self.pending.add(idx, val, float(s), np.inf)
+        return True
+
     def separate_fractional(self, v: NDArray[np.float64], limit: int = 300) -> int:
         """Queue violated set cuts for an LP point; return how many were queued."""
         y, x, _ = self.split(v)
         depot_in = y.sum(axis=0)
+        cap, n_t = self.cap, self.lay.n_t
+        capped = cap < n_t
         cands: list[NDArray[np.int64]] = list(sep.component_sets(x))
-        cands += sep.greedy_sets(x, self.cap)
-        if not any(sep.violation(s, x, self.cap) > _VIOL_TOL for s in cands):
-            cands += sep.flow_sets(x, depot_in, None)
-            if self.cap < self.lay.n_t:
-                cands += sep.flow_sets(x, depot_in, self.cap)
-        scored = [(sep.violation(s, x, self.cap), s) for s in cands]
-        scored = [(d, s) for d, s in scored if d > _VIOL_TOL and len(s) < self.lay.n_t + 1]
+        cands += sep.greedy_sets(x, cap)
+        cands += sep.flow_sets(x, depot_in, None)
+        if capped:
+            cands += sep.flow_sets(x, depot_in, cap)
+            if cap > 1:
+                cands += sep.flow_sets(x, depot_in, cap, task_weight=(cap - 1) / cap)
+        scored: list[tuple[float, int, NDArray[np.int64]]] = []
+        seen: set[bytes] = set()
+        for s in cands:
+            key = s.tobytes()
+            if key in seen or len(s) == 0:
+                continue
+            seen.add(key)
+            d = sep.violation(s, x, cap)
+            if d > _VIOL_TOL:
+                scored.append((d, 0, s))
+            if capped and cap > 1:
+                dw = sep.weighted_violation(s, x, depot_in, cap)
+                if dw > _VIOL_TOL:
+                    scored.append((dw, 1, s))
         scored.sort(key=lambda t: -t[0])
         n = 0
-        for _, s in scored:
+        for _, kind, s in scored:
             if n >= limit:
                 break
-            n += self.queue_set_cut(s)
+            n += self.queue_weighted_cut(s) if kind else self.queue_set_cut(s)
         return n
 
     def check_integer(self, v: NDArray[np.float64]) -> tuple[list[list[int]] | None, int]:
         """Routes of an integer point if it is feasible, and how many cuts it gave (queued)."""
+        v = v[: self.lay.n_arcs]
         if np.max(np.abs(v - np.round(v)), initial=0.0) > _INT_TOL:
             return None, 0
         y, x, e = (np.round(a).astype(np.int64) for a in self.split(v))
@@ -300,9 +376,11 @@ class _Model:
             if not r:
                 continue
             v[lay.y(i, r[0])] = 1.0
-            for a, b in zip(r[:-1], r[1:], strict=True):
-                v[lay.x(a, b)] = 1.0
-            v[lay.e(r[-1], i)] = 1.0
+            cols = [lay.x(a, b) for a, b in zip(r[:-1], r[1:], strict=True)]
+            cols.append(lay.e(r[-1], i))
+            v[cols] = 1.0
+            if lay.flow:
+                v[lay.f(np.array(cols))] = np.arange(1, len(r) + 1)
         return v
 
     def route_cost(self, routes: Sequence[Sequence[int]]) -> float:
@@ -310,9 +388,9 @@ class _Model:
 
     # ---- solves ---------------------------------------------------------------------------
     def set_time(self, deadline: float) -> None:
-        # HiGHS compares its time limit with the Highs object's cumulative run clock
+        # measured: HiGHS applies time_limit to each run() separately
         left = max(deadline - time.perf_counter(), 1e-3)
-        self.h.setOptionValue("time_limit", float(self.h.getRunTime() + left))
+        self.h.setOptionValue("time_limit", float(left))
 
     def root(self, deadline: float, max_rounds: int) -> tuple[float, int]:
         """LP cut loop; returns (proven LP bound, rounds)."""
@@ -332,7 +410,9 @@ class _Model:
             if len(history) > 6 and history[-1] - history[-6] <= 1e-5 * max(1.0, abs(obj)):
                 break  # tailing off: branching does better from here
             v = np.array(h.getSolution().col_value)
-            if self.separate_fractional(v) == 0:
+            found = self.separate_fractional(v)
+            _log.debug("root round %d: LP %.4f, %d cuts", rounds, obj, found)
+            if found == 0:
                 break
             self.flush()
         return bound, rounds
@@ -346,6 +426,7 @@ class _Model:
         rc = np.array(sol.col_dual)
         v = np.array(sol.col_value)
         slack = upper - lp_bound + 1e-6 * max(1.0, abs(upper))
+        rc, v = rc[: self.lay.n_arcs], v[: self.lay.n_arcs]
         fix = np.flatnonzero((rc > slack) & (v < 1e-9))
         if fix.size:
             h.changeColsBounds(len(fix), fix.astype(np.int32), np.zeros(len(fix)),
@@ -410,7 +491,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     opts: MipOptions = parse_options(options, n_jobs, _EXTRA)
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     stage: dict[str, float] = {}
-    model = _Model(instance, opts.threads, seed)
+    model = _Model(instance, opts.threads, seed, opts.extra["flow"])
     h = model.h
     stage["build"] = time.perf_counter() - t0
 
@@ -453,8 +534,9 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     import highspy
 
     n = model.lay.n_cols
-    h.changeColsIntegrality(n, np.arange(n, dtype=np.int32),
-                            np.full(n, highspy.HighsVarType.kInteger.value, dtype=np.uint8))
+    n_int = model.lay.n_arcs
+    h.changeColsIntegrality(n_int, np.arange(n_int, dtype=np.int32),
+                            np.full(n_int, highspy.HighsVarType.kInteger.value, dtype=np.uint8))
     h.setOptionValue("mip_rel_gap", opts.mip_rel_gap)
     if opts.mip_max_nodes is not None:
         h.setOptionValue("mip_max_nodes", opts.mip_max_nodes)
@@ -490,6 +572,9 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
         status_text = h.modelStatusToString(h.getModelStatus())
         info_h = h.getInfo()
         nodes += max(0, int(info_h.mip_node_count))
+        _log.debug("MIP round %d: %s, bound %.4f, primal %.4f, nodes %d, pending %d, t=%.2f",
+                   mip_rounds, status_text, info_h.mip_dual_bound, info_h.objective_function_value,
+                   info_h.mip_node_count, len(model.pending.lo), time.perf_counter() - t0)
         if status_text == "Infeasible" and best_routes is None:
             break
         if math.isfinite(info_h.mip_dual_bound):
@@ -505,6 +590,9 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
             if c < best_cost - 1e-9:
                 best_cost, best_routes, source = c, r, "milp"
         found_routes.clear()
+        if best_routes is not None and best_cost - lb <= opts.mip_rel_gap * abs(best_cost) + 1e-9:
+            proven = True  # some round's relaxation bound already meets the incumbent
+            break
         if status_text == "Optimal" and not model.pending.lo:
             if info_h.primal_solution_status == 2 and best_routes is not None:
                 proven = True

@@ -26,7 +26,8 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 from scipy.sparse.csgraph import connected_components, maximum_flow
 
-__all__ = ["component_sets", "flow_sets", "greedy_sets", "required_entries", "violation"]
+__all__ = ["component_sets", "flow_sets", "greedy_sets", "required_entries", "violation",
+           "weighted_violation"]
 
 _EPS = 1e-6
 #: max-flow in scipy wants integer capacities; LP values are scaled by this and rounded down,
@@ -45,6 +46,21 @@ def violation(members: NDArray[np.int64], xt: NDArray[np.float64], cap: int) -> 
     return required_entries(len(members), cap) - (len(members) - inside)
 
 
+def weighted_violation(members: NDArray[np.int64], xt: NDArray[np.float64],
+                       depot_in: NDArray[np.float64], cap: int) -> float:
+    """``|S| - L y(D, S) - (L - 1) x(S', S)`` scaled by ``1 / L`` (``> 0``: violated).
+
+    Valid because a route that enters ``S`` from a depot visits at most ``L`` tasks of ``S`` and
+    every entry from a task outside ``S`` follows a distinct task of the same route outside ``S``.
+    """
+    n = xt.shape[0]
+    mask = np.zeros(n, dtype=bool)
+    mask[members] = True
+    from_tasks = float(xt[np.ix_(~mask, mask)].sum())
+    from_depots = float(depot_in[mask].sum())
+    return (len(members) - cap * from_depots - (cap - 1) * from_tasks) / cap
+
+
 def component_sets(xt: NDArray[np.float64]) -> list[NDArray[np.int64]]:
     """Connected components (ignoring direction) of the task-to-task support graph."""
     n = xt.shape[0]
@@ -58,7 +74,8 @@ def component_sets(xt: NDArray[np.float64]) -> list[NDArray[np.int64]]:
 
 
 def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int | None,
-              seeds: NDArray[np.int64] | None = None) -> list[NDArray[np.int64]]:
+              seeds: NDArray[np.int64] | None = None,
+              task_weight: float = 1.0) -> list[NDArray[np.int64]]:
     """Most violated fractional cut through each seed task, by max-flow.
 
     The network has a source ``s`` (all depots merged), the tasks, and a sink ``t``. Arcs carry the
@@ -66,6 +83,11 @@ def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int |
     ``1 / cap`` (``0`` for DFJ, ``cap=None``), and the seed's arc is made uncuttable. A cut whose
     sink side holds the task set ``S`` costs ``in(S) + (N_t - |S|) / cap``, so the minimum cut
     with the seed inside ``S`` is the most violated fractional cut containing the seed, exactly.
+
+    With ``task_weight = (L_t - 1) / L_t`` the task-to-task arcs are discounted and the cut found
+    is the most violated *depot-weighted* capacity cut ``L y(D, S) + (L - 1) x(S', S) >= |S|``
+    (a route entering ``S`` from a task has done that task already, so it has at most
+    ``L - 1`` visits left for ``S``; see :func:`weighted_violation`).
     """
     n = xt.shape[0]
     if n == 0:
@@ -79,7 +101,7 @@ def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int |
     seeds = np.arange(n, dtype=np.int64) if seeds is None else seeds
     base_r = np.concatenate([rows, np.full(len(dj), s), np.arange(n)])
     base_c = np.concatenate([cols, dj, np.full(n, t)])
-    base_w = np.concatenate([np.floor(w * _SCALE), np.floor(depot_in[dj] * _SCALE),
+    base_w = np.concatenate([np.floor(w * task_weight * _SCALE), np.floor(depot_in[dj] * _SCALE),
                              np.full(n, unit, dtype=np.float64)]).astype(np.int64)
     found: list[NDArray[np.int64]] = []
     seen: set[bytes] = set()
