@@ -37,8 +37,8 @@ _jit = numba.njit(cache=True, nogil=True)
 @_jit
 def two_points(n: int, rng: np.random.Generator) -> tuple[int, int]:
     """Two distinct positions ``i < j`` in ``[0, n)``, uniformly; requires ``n >= 2``."""
-    i = rng.integers(0, n)
-    j = rng.integers(0, n - 1)
+    i = int(rng.integers(0, n))
+    j = int(rng.integers(0, n - 1))
     if j >= i:
         j += 1
     if i > j:
@@ -50,9 +50,9 @@ def two_points(n: int, rng: np.random.Generator) -> tuple[int, int]:
 def tournament(fitness: NDArray[np.float64], size: int, rng: np.random.Generator) -> int:
     """Index of the fittest (lowest cost) of ``size`` individuals drawn with replacement."""
     n = fitness.shape[0]
-    best = rng.integers(0, n)
+    best = int(rng.integers(0, n))
     for _ in range(size - 1):
-        c = rng.integers(0, n)
+        c = int(rng.integers(0, n))
         if fitness[c] < fitness[best]:
             best = c
     return best
@@ -163,8 +163,8 @@ def insertion(p: NDArray[np.int64], rng: np.random.Generator) -> NDArray[np.int6
     n = p.shape[0]
     if n < 2:
         return p.copy()
-    i = rng.integers(0, n)
-    j = rng.integers(0, n - 1)
+    i = int(rng.integers(0, n))
+    j = int(rng.integers(0, n - 1))
     if j >= i:
         j += 1
     return insertion_at(p, i, j)
