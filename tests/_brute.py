@@ -1,0 +1,70 @@
+"""Brute-force optima for tiny instances, independent of every solver in mrta_opt."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from mrta_opt import Instance
+
+
+def held_karp_path(dist: np.ndarray, closed: bool = False) -> float:
+    """Shortest route from node 0 through all other nodes of ``dist`` (open unless ``closed``)."""
+    m = dist.shape[0] - 1
+    if m == 0:
+        return 0.0
+    full = (1 << m) - 1
+    dp = np.full((1 << m, m), np.inf)
+    for j in range(m):
+        dp[1 << j, j] = dist[0, j + 1]
+    for s in range(1, 1 << m):
+        for j in range(m):
+            v = dp[s, j]
+            if not np.isfinite(v):
+                continue
+            for k in range(m):
+                if not s >> k & 1:
+                    w = v + dist[j + 1, k + 1]
+                    if w < dp[s | 1 << k, k]:
+                        dp[s | 1 << k, k] = w
+    ends = dp[full] + (dist[1:, 0] if closed else 0.0)
+    return float(ends.min())
+
+
+def route_optimum(inst: Instance, robot: int, tasks: tuple[int, ...]) -> float:
+    """Best route length for one robot over a set of tasks (by enumeration)."""
+    if not tasks:
+        return 0.0
+    best = math.inf
+    for perm in itertools.permutations(tasks):
+        x, y = inst.robots[robot]
+        total = 0.0
+        for t in perm:
+            tx, ty = inst.tasks[t]
+            total += math.hypot(tx - x, ty - y)
+            x, y = tx, ty
+        if inst.return_to_start:
+            total += math.hypot(inst.robots[robot][0] - x, inst.robots[robot][1] - y)
+        best = min(best, total)
+    return best
+
+
+def routing_optimum(inst: Instance) -> float:
+    """Minimum total cost over all feasible route sets (tiny instances only)."""
+    n_a, n_t, cap = inst.n_robots, inst.n_tasks, inst.cap
+    cache: dict[tuple[int, tuple[int, ...]], float] = {}
+    best = math.inf
+    for owner in itertools.product(range(n_a), repeat=n_t):
+        counts = np.bincount(owner, minlength=n_a)
+        if counts.max() > cap:
+            continue
+        total = 0.0
+        for i in range(n_a):
+            key = (i, tuple(t for t in range(n_t) if owner[t] == i))
+            if key not in cache:
+                cache[key] = route_optimum(inst, *key)
+            total += cache[key]
+        best = min(best, total)
+    return best

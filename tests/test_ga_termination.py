@@ -1,0 +1,102 @@
+"""Tests of mrta_opt.ga.termination: stopping criteria and the calibrate-ga command."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from mrta_opt import InputError
+from mrta_opt.ga.termination import (
+    MaxIterations,
+    MaxRuntime,
+    MultipleCriteria,
+    NoImprovement,
+    PolynomialIterations,
+    StopState,
+    TargetCost,
+    default_rule,
+    fired,
+    load_rule,
+    main,
+    safe_steps,
+)
+
+
+def _state(it=0, best=10.0, elapsed=0.0, since=0, n=10):
+    return StopState(it, 0, best, elapsed, since, n)
+
+
+def test_each_criterion_fires_when_it_should():
+    """Each criterion is false just before its threshold and true at it."""
+    assert not MaxIterations(5)(_state(it=4)) and MaxIterations(5)(_state(it=5))
+    assert not MaxRuntime(1.0)(_state(elapsed=0.5)) and MaxRuntime(1.0)(_state(elapsed=1.0))
+    assert not NoImprovement(3)(_state(since=2)) and NoImprovement(3)(_state(since=3))
+    assert not TargetCost(5.0)(_state(best=5.1)) and TargetCost(5.0)(_state(best=5.0))
+    rule = PolynomialIterations((1.0, 0.0, 0.0))  # n^2
+    assert rule.iterations(10) == 100
+    assert not rule(_state(it=99, n=10)) and rule(_state(it=100, n=10))
+
+
+def test_polynomial_clipped():
+    """The rule is clipped to [min_iterations, max_iterations]."""
+    rule = PolynomialIterations((1.0, 0.0), min_iterations=7, max_iterations=50)
+    assert rule.iterations(1) == 7 and rule.iterations(1000) == 50
+
+
+def test_multiple_criteria_any_and_which():
+    """MultipleCriteria stops when any member does, and fired() names that member."""
+    crit = MultipleCriteria((MaxIterations(100), NoImprovement(3)))
+    assert not crit(_state(it=10, since=1))
+    assert crit(_state(it=10, since=3))
+    assert fired(crit, _state(it=10, since=3)) == "NoImprovement"
+
+
+def test_safe_steps_never_skip_a_stop():
+    """safe_steps is the exact number of generations before a criterion can fire."""
+    assert safe_steps(MaxIterations(10), _state(it=3)) == 7
+    assert safe_steps(NoImprovement(10), _state(since=4)) == 6
+    assert safe_steps(MultipleCriteria((MaxIterations(10), NoImprovement(3))), _state()) == 3
+    assert safe_steps(TargetCost(1.0), _state()) == 1
+
+
+@pytest.mark.parametrize(
+    "make",
+    [lambda: MaxIterations(0), lambda: MaxRuntime(-1.0), lambda: NoImprovement(True),
+     lambda: TargetCost(float("nan")), lambda: PolynomialIterations(()),
+     lambda: MultipleCriteria(())],
+)
+def test_bad_criteria_rejected(make):
+    """Invalid thresholds raise InputError."""
+    with pytest.raises(InputError):
+        make()
+
+
+def test_default_rule_loads_shipped_calibration():
+    """The committed models/ga_termination.json is read and gives more iterations for more
+    tasks."""
+    rule, source = default_rule()
+    assert source.endswith("ga_termination.json")
+    assert rule.iterations(20) > rule.iterations(10) >= rule.min_iterations
+
+
+def test_calibrate_command_writes_rule_and_data(tmp_path):
+    """calibrate-ga writes coefficients plus the points they were fitted on, loadable again."""
+    out = tmp_path / "rule.json"
+    rc = main(["--task-counts", "4,6,8", "--seeds", "2", "--max-iterations", "50",
+               "-o", str(out)])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    assert len(data["coefficients"]) == data["degree"] + 1
+    assert data["fitted_points"]["task_counts"] == [4, 6, 8]
+    assert set(data["last_improvement"]) == {"4", "6", "8"}
+    assert all(c >= 0 for c in data["coefficients"])
+    load_rule(out)
+
+
+def test_calibrate_command_rejects_bad_counts(tmp_path, capsys):
+    """Bad task counts exit 2 with a message and write nothing."""
+    out = tmp_path / "rule.json"
+    assert main(["--task-counts", "a,b", "-o", str(out)]) == 2
+    assert not out.exists()
+    assert "task-counts" in capsys.readouterr().err
