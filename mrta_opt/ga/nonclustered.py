@@ -136,6 +136,8 @@ def ca_mutation(a: NDArray[np.int64], cap: int, rng: np.random.Generator) -> NDA
         child[i], child[j] = a[j], a[i]
         return child
     donors = child > 0
+    if not donors.any():  # no tasks at all: nothing to move
+        return child
     i = _pick(donors, rng)
     takers = child < cap
     takers[i] = False

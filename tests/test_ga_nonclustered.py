@@ -1,0 +1,137 @@
+"""Tests of mrta_opt.ga.nonclustered: the two-part chromosome GA and the speedup experiment."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _brute import routing_optimum
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mrta_opt import InputError, evaluate, paper_case, uniform
+from mrta_opt.ga.nonclustered import (
+    ca_crossover,
+    ca_mutation,
+    decode,
+    random_counts,
+    solve_ga,
+    speedup_experiment,
+    total_cost,
+)
+from mrta_opt.methods import solve
+from mrta_opt.solution import Solution
+
+
+@st.composite
+def _counts_pair(draw):
+    n_a = draw(st.integers(1, 10))
+    cap = draw(st.integers(1, 8))
+    n_t = draw(st.integers(0, n_a * cap))
+    s1, s2, s3 = (draw(st.integers(0, 2**31)) for _ in range(3))
+    a = random_counts(n_a, n_t, cap, np.random.default_rng(s1))
+    b = random_counts(n_a, n_t, cap, np.random.default_rng(s2))
+    return a, b, n_t, cap, s3
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(_counts_pair())
+def test_ca_crossover_keeps_sum_and_bounds(pair):
+    """The CA crossover child sums to N_t with every count in [0, L_t]; parents untouched."""
+    a, b, n_t, cap, seed = pair
+    a0, b0 = a.copy(), b.copy()
+    child = ca_crossover(a, b, cap, np.random.default_rng(seed))
+    assert child.sum() == n_t
+    assert child.min() >= 0 and child.max() <= cap
+    assert np.array_equal(a, a0) and np.array_equal(b, b0)
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(_counts_pair())
+def test_ca_mutation_and_random_counts_keep_sum_and_bounds(pair):
+    """Random counts and the CA mutation respect sum and bounds too."""
+    a, _, n_t, cap, seed = pair
+    assert a.sum() == n_t and a.min() >= 0 and a.max() <= cap
+    child = ca_mutation(a, cap, np.random.default_rng(seed))
+    assert child.sum() == n_t and child.min() >= 0 and child.max() <= cap
+
+
+def test_decode_cuts_consecutive_runs():
+    """Fig. 2: CT is cut into runs of lengths CA_1, CA_2, ... in robot order."""
+    ca = np.array([2, 0, 3, 1])
+    ct = np.array([5, 1, 0, 4, 2, 3])
+    assert decode(ca, ct) == [[5, 1], [], [0, 4, 2], [3]]
+
+
+def test_total_cost_matches_evaluate():
+    """The compiled fitness equals the independent check's cost, open and closed."""
+    for closed in (False, True):
+        inst = uniform(9, 3, seed=1, return_to_start=closed)
+        rng = np.random.default_rng(0)
+        ca = random_counts(3, 9, inst.cap, rng)
+        ct = rng.permutation(9).astype(np.int64)
+        ev = evaluate(inst, Solution(decode(ca, ct)))
+        assert total_cost(ca, ct, inst.robots, inst.tasks, closed) == pytest.approx(ev.cost)
+
+
+def test_result_checked_history_monotone(case1):
+    """solve() accepts the GA's answer; the NFE history is monotone."""
+    res = solve(case1, "ga", seed=0, max_iterations=200)
+    assert res.checked
+    best = [h[1] for h in res.history]
+    assert best == sorted(best, reverse=True)
+    assert best[-1] == pytest.approx(res.cost)
+    assert max(len(r) for r in res.solution.routes) <= case1.cap
+
+
+def test_same_seed_same_solution(case1):
+    """Without a time limit the run depends on the seed only."""
+    a = solve(case1, "ga", seed=4, max_iterations=150)
+    b = solve(case1, "ga", seed=4, max_iterations=150)
+    assert a.solution == b.solution
+
+
+def test_target_reached_flag(case1):
+    """An easy target is reached and recorded; an impossible one hits the cap and says so."""
+    easy = solve(case1, "ga", seed=0, target=1e9, time_limit=5)
+    assert easy.info["target_reached"] is True and easy.info["stopped_by"] == "TargetCost"
+    hard = solve(case1, "ga", seed=0, target=1.0, time_limit=0.3)
+    assert hard.info["target_reached"] is False and hard.info["stopped_by"] == "MaxRuntime"
+    assert hard.cost > 1.0
+
+
+def test_never_below_brute_force_optimum(tiny):
+    """On a 7-task, 2-robot instance the cost is at least the exact routing optimum."""
+    res = solve(tiny, "ga", seed=0, max_iterations=300)
+    assert res.cost >= routing_optimum(tiny) - 1e-9
+
+
+def test_warm_start_in_population(case1):
+    """A warm start is in the first population: a one-generation run is no worse than it."""
+    base = solve(case1, "clustered-ga", seed=0)
+    res = solve(case1, "ga", seed=0, warm_start=base.solution, max_iterations=1)
+    assert res.cost <= base.cost + 1e-9
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [({"bogus": 1}, "option"), ({"ca_probability": 2.0}, "ca_probability"),
+     ({"target": float("inf")}, "target"), ({"stop": "x"}, "stop")],
+)
+def test_bad_options_rejected(case1, kwargs, field):
+    """Unknown options and bad values raise InputError naming them."""
+    with pytest.raises(InputError) as err:
+        solve_ga(case1, **kwargs)
+    assert err.value.field == field
+
+
+def test_speedup_experiment_reports_both_runs():
+    """The experiment returns both costs and times, the reached flag and the ratio."""
+    out = speedup_experiment(paper_case(1, 0), seed=0, cap_s=1.0)
+    for key in ("clustered_cost", "clustered_time_s", "ga_cost", "ga_time_s", "target_reached",
+                "speedup", "speedup_is_lower_bound", "cap_s"):
+        assert key in out
+    assert out["speedup"] == pytest.approx(out["ga_time_s"] / out["clustered_time_s"])
+    if out["target_reached"]:
+        assert out["ga_cost"] <= out["clustered_cost"] * (1 + 1e-9)
+    else:
+        assert out["ga_time_s"] >= 1.0 and out["speedup_is_lower_bound"]
