@@ -23,15 +23,22 @@ def variants(base: LSParams) -> dict[str, LSParams]:
     out = {"default": base, "descent only": replace(base, ils_iterations=0)}
     for m in MOVES:
         out[f"no {m}"] = replace(base, moves=tuple(x for x in base.moves if x != m))
+    out["lean relocate+2opt*+2opt"] = replace(
+        base, moves=("relocate", "two_opt_star", "two_opt"))
+    out["no swap+cross"] = replace(
+        base, moves=tuple(m for m in base.moves if m not in ("swap", "cross")))
     for it in (250, 500, 2000):
         out[f"ils {it}"] = replace(base, ils_iterations=it)
     for k in (6, 20):
         out[f"neighbours {k}"] = replace(base, n_neighbours=k)
     out["max_segment 1"] = replace(base, max_segment=1)
-    out["max_segment 2"] = replace(base, max_segment=2)
+    out["max_segment 3"] = replace(base, max_segment=3)
     out["accept 0"] = replace(base, accept_threshold=0.0)
     out["accept 0.03"] = replace(base, accept_threshold=0.03)
-    out["ruin 3-25"] = replace(base, ruin_max=25)
+    out["ruin 3-12"] = replace(base, ruin_max=12)
+    out["ruin 3-30"] = replace(base, ruin_max=30)
+    out["merge 0"] = replace(base, merge_share=0.0)
+    out["merge 0.5"] = replace(base, merge_share=0.5)
     return out
 
 

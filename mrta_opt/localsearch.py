@@ -14,6 +14,8 @@ Moves (each can be switched off, for the ablation in ``benchmarks/bench_improve.
   route, possibly reversed;
 * ``swap`` / ``cross``: segments of 1 (resp. up to 3) tasks exchanged between two routes;
 * ``two_opt_star``: the tails of two routes exchanged (``v`` then ``u`` joined);
+* ``two_opt_star_rev``: the heads joined instead, ``u`` then ``v`` and ``v``'s head backwards,
+  ``u``'s tail backwards at the start of ``v``'s route (this merges two routes into one);
 * ``two_opt``: a stretch of one route reversed;
 * ``oropt_intra``: a segment of 1..3 tasks moved elsewhere in its own route.
 
@@ -38,6 +40,7 @@ __all__ = ["MOVES", "LSParams", "RouteState", "improve_routes", "route_cost"]
 #: The move families, in the order of the flag array handed to the compiled search.
 MOVES: tuple[str, ...] = (
     "relocate", "oropt_inter", "swap", "cross", "two_opt_star", "two_opt", "oropt_intra",
+    "two_opt_star_rev",
 )
 _EPS = 1e-9
 
@@ -61,19 +64,25 @@ class LSParams:
     accept_threshold
         A worse route set is accepted while it is within this fraction of the current cost
         times the remaining share of the rounds (record-to-record with a falling bar).
+    merge_share
+        Share of the rounds whose reinsertion avoids robots left without tasks (unless the cap
+        forces them): greedy insertion alone never merges routes, even when one robot doing
+        all the work is optimal (closed routes, say).
     moves
         Which move families are on; names from :data:`MOVES`.
     """
 
-    n_neighbours: int = 12
+    # measured on Table 1 cases 2-5 (benchmarks/ablate_improve.py): 6 neighbours cost as
+    # little as 12 or 20 in 0.6 (0.35) of the time; segments of 3 gain nothing over 2; larger
+    # ruins (up to 30 tasks) beat up to 12 by 0.5% and up to 20 by 0.15%
+    n_neighbours: int = 6
     n_start_neighbours: int = 3
-    # 2 rather than 3, and ruin up to 20 tasks rather than 12: both measured better and no
-    # slower on Table 1 cases 2-5 (benchmarks/ablate_improve.py)
     max_segment: int = 2
     ils_iterations: int = 1000
     ruin_min: int = 3
-    ruin_max: int = 20
+    ruin_max: int = 30
     accept_threshold: float = 0.01
+    merge_share: float = 0.2
     moves: tuple[str, ...] = MOVES
 
     def __post_init__(self) -> None:
@@ -88,9 +97,10 @@ class LSParams:
         if self.ruin_max < self.ruin_min:
             raise InputError("ruin_max", f"is {self.ruin_max}; expected >= ruin_min "
                                          f"({self.ruin_min})")
-        t = self.accept_threshold
-        if isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 <= t < 1.0:
-            raise InputError("accept_threshold", f"is {t!r}; expected a number in [0, 1)")
+        for name in ("accept_threshold", "merge_share"):
+            t = getattr(self, name)
+            if isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 <= t < 1.0:
+                raise InputError(name, f"is {t!r}; expected a number in [0, 1)")
         bad = [m for m in self.moves if m not in MOVES]
         if bad or isinstance(self.moves, str):
             raise InputError("moves", f"has unknown entries {bad or self.moves!r}; expected "
@@ -257,6 +267,27 @@ def _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2):
 
 
 @numba.njit(cache=True)
+def _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2):
+    # ru = ru[:iu+1] + reversed(rv[:iv+1]), rv = reversed(ru[iu+1:]) + rv[iv+1:]
+    n = 0
+    for i in range(iu + 1):
+        b1[n] = rt[ru, i]
+        n += 1
+    for i in range(iv, -1, -1):
+        b1[n] = rt[rv, i]
+        n += 1
+    m = 0
+    for i in range(rl[ru] - 1, iu, -1):
+        b2[m] = rt[ru, i]
+        m += 1
+    for i in range(iv + 1, rl[rv]):
+        b2[m] = rt[rv, i]
+        m += 1
+    _store(ru, b1, n, rt, rl, route_of, pos_of)
+    _store(rv, b2, m, rt, rl, route_of, pos_of)
+
+
+@numba.njit(cache=True)
 def _apply_reverse(r, i, j, rt, rl, route_of, pos_of, b1):
     # reverse positions i..j inclusive
     n = rl[r]
@@ -404,6 +435,28 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                 if delta < -_EPS:
                     _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
                     return -delta
+        if flags[7] and iv >= 0:
+            # ru = ru[:iu+1] + reversed(rv[:iv+1]); rv = reversed(ru[iu+1:]) + rv[iv+1:]
+            len_tu = rl[ru] - iu - 1
+            if iu + iv + 2 <= cap and len_tu + rl[rv] - iv - 1 <= cap:
+                eu = n_t + n_a + ru
+                sv0 = n_t + rv
+                fv = rt[rv, 0]
+                sv = _node(rt, rl, rv, iv + 1, n_t, n_a)
+                old = d[sv0, fv] + d[v, sv]
+                new = d[u, v] + d[fv, eu]
+                if len_tu > 0:
+                    su = rt[ru, iu + 1]
+                    lu = rt[ru, rl[ru] - 1]
+                    old += d[u, su] + d[lu, eu]
+                    new += d[sv0, lu] + d[su, sv]
+                else:
+                    old += d[u, eu]
+                    new += d[sv0, sv]
+                delta = new - old
+                if delta < -_EPS:
+                    _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
+                    return -delta
         return 0.0
     # same route
     r = ru
@@ -489,7 +542,7 @@ def _descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
 
 @numba.njit(cache=True)
 def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, lastmod, clock,
-                   removed, b1):
+                   removed, b1, merge):
     c = rng.integers(0, n_t)
     removed[0] = c
     for k in range(q - 1):
@@ -523,8 +576,12 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
         best = np.inf
         br = -1
         bi = -1
-        for r in range(n_a):
-            if rl[r] >= cap:
+        for rr in range(2 * n_a):
+            r = rr % n_a
+            if rr == n_a and (br >= 0 or not merge):
+                break
+            # a merging round first tries only robots that still have tasks
+            if rl[r] >= cap or (merge and rr < n_a and rl[r] == 0):
                 continue
             prev = n_t + r
             for i in range(rl[r] + 1):
@@ -550,7 +607,7 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
 
 @numba.njit(cache=True)
 def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, ruin_min,
-            ruin_max, threshold, state, best_rt, best_rl, trace):
+            ruin_max, threshold, merge_share, state, best_rt, best_rl, trace):
     """Run ``n_iter`` rounds of ruin-recreate + descent from ``rt``, continuing ``state``.
 
     ``state`` = [rounds done, total rounds, best cost, current cost, descended]. ``rt``/``rl``
@@ -589,8 +646,9 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
         keep_rt[:, :] = rt
         keep_rl[:] = rl
         q = rng.integers(lo, hi + 1)
+        merge = merge_share > 0.0 and rng.random() < merge_share
         _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, lastmod,
-                       clock, removed, b1)
+                       clock, removed, b1, merge)
         for k in range(n_t - 1, 0, -1):
             j = rng.integers(0, k + 1)
             tmp = order[k]
@@ -685,7 +743,8 @@ def improve_routes(
     flags = p.flags()
     # the first call does the descent and no rounds, to record its cost
     _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,
-            p.ruin_min, p.ruin_max, p.accept_threshold, state, best_rt, best_rl, trace)
+            p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt, best_rl,
+            trace)
     descent = float(state[3])
     done = 0
     while done < p.ils_iterations:
@@ -693,7 +752,8 @@ def improve_routes(
             break
         step = min(chunk, p.ils_iterations - done)
         _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, step,
-                p.ruin_min, p.ruin_max, p.accept_threshold, state, best_rt, best_rl, trace)
+                p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt,
+                best_rl, trace)
         done += step
     best = RouteState(best_rt, best_rl)
     return best.to_routes(), {"start_cost": start, "descent_cost": descent,

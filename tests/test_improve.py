@@ -18,8 +18,9 @@ from mrta_opt.solution import Solution, evaluate
 HAS_PIPELINE = importlib.util.find_spec("mrta_opt.pipeline") is not None
 needs_pipeline = pytest.mark.skipif(not HAS_PIPELINE, reason="mrta_opt.pipeline not there yet")
 
-#: Share of the tiny instances on which clustered-ls must hit the brute-force optimum; 59 of 60
-#: did when this was written, so 0.9 leaves room for a different rng stream, not for a bug.
+#: Share of the tiny instances on which clustered-ls must hit the brute-force optimum. All 60
+#: (from nearest) and 39 of 39 (from the clustered GA) did when this was written; before the
+#: merging rounds 59 of 60 did. 0.9 leaves room for another rng stream, not for a bug.
 MIN_OPTIMAL_SHARE = 0.9
 
 
