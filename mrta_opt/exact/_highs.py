@@ -26,7 +26,7 @@ def threads_for(requested: int) -> int:
     global _SCHEDULER_THREADS
     import highspy
 
-    if _SCHEDULER_THREADS is not None and _SCHEDULER_THREADS != requested:
+    if _SCHEDULER_THREADS is not None and requested != _SCHEDULER_THREADS:
         highspy.Highs.resetGlobalScheduler(True)
     _SCHEDULER_THREADS = requested
     return requested
@@ -105,5 +105,9 @@ def parse_options(options: Mapping[str, Any], n_jobs: int,
             value = _whole(name, value, 0)
         elif kind is float:
             value = _number(name, value, 0.0)
+        elif kind is str and not isinstance(value, str):
+            raise InputError("option", f"{name} is {value!r}; expected a string")
+        elif kind is dict and value is not None and not isinstance(value, dict):
+            raise InputError("option", f"{name} is {value!r}; expected a mapping")
         extra[name] = value
     return MipOptions(gap, threads, path, nodes, extra)

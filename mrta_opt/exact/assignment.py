@@ -77,6 +77,11 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
     t0 = time.perf_counter()
     opts = parse_options(options, n_jobs, {})
     n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
+    if n_t == 0:  # cvxpy cannot build a zero-size variable; the empty allocation is optimal
+        return Result("assignment", Status.OPTIMAL, Solution([[] for _ in range(n_a)]),
+                      runtime_s=time.perf_counter() - t0,
+                      info={"model": "assignment (eqs. 3-5)", "assignment_objective": 0.0,
+                            "gap": 0.0, "nodes": 0, "mip_rel_gap": opts.mip_rel_gap})
     c = np.asarray(instance.robot_task)
     x = cp.Variable((n_a, n_t), boolean=True)
     constraints = [cp.sum(x, axis=0) == 1]
@@ -95,11 +100,13 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
     t1 = time.perf_counter()
     prob.solve(solver=cp.HIGHS, **highs_options)
     solve_s = time.perf_counter() - t1
-    stats = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
+    # cvxpy's HiGHS interface puts the HighsInfo object here (typed as a dict in cvxpy)
+    stats: Any = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
     # cvxpy reports "user_limit" with an all-zero x when no incumbent exists: trust HiGHS's own
     # primal solution status, then check the vector ourselves (RELIABILITY.md section 1)
     valid = stats is not None and int(getattr(stats, "primal_solution_status", 0)) == 2
-    text = {"optimal": "Optimal", "infeasible": "Infeasible"}.get(str(prob.status), str(prob.status))
+    text = {"optimal": "Optimal", "infeasible": "Infeasible"}.get(str(prob.status),
+                                                                  str(prob.status))
     status = from_highs(text, valid)
     solution = None
     objective = None

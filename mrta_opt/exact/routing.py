@@ -46,6 +46,7 @@ is used.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import time
@@ -57,6 +58,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..constructive import nearest_routes
+from ..errors import InputError
 from ..instance import Instance
 from ..result import Result
 from ..solution import Solution
@@ -71,7 +73,9 @@ _log = logging.getLogger(__name__)
 _INT_TOL = 1e-5
 _VIOL_TOL = 1e-4
 _EXTRA = {"interrupt_infeasible": (bool, True), "root_rounds": (int, 200),
-          "local_search": (bool, True), "flow": (bool, True)}
+          "heuristic": (str, "nearest+ls"), "flow": (bool, True),
+          "lift": (bool, False),
+          "highs_options": (dict, None)}
 
 
 @dataclass
@@ -151,7 +155,8 @@ class _Rows:
 class _Model:
     """The routing MILP in a fresh :class:`highspy.Highs`, and its cut bookkeeping."""
 
-    def __init__(self, instance: Instance, threads: int, seed: int, flow: bool) -> None:
+    def __init__(self, instance: Instance, threads: int, seed: int, flow: bool,
+                 lift: bool = True) -> None:
         import highspy
 
         self.inst = instance
@@ -214,6 +219,20 @@ class _Model:
             keep = (arcs >= lay.e0) | (jj != kk)
             for a, lim in zip(arcs[keep], limit[keep], strict=True):
                 rows.add([lay.f(a), a], [1.0, -lim], -np.inf, 0.0)
+            if lift and self.cap > 1:
+                # lifted bounds on an arc j -> k: f >= 2 unless j is first (entered from a start),
+                # and f <= L - 2 unless k is last (its end arc is used)
+                ends = (lambda k: lay.e(k, robots)) if lay.closed else (lambda k: [lay.e(k)])
+                for j in range(n_t):
+                    for k in range(n_t):
+                        if j == k:
+                            continue
+                        a = int(lay.x(j, k))
+                        rows.add(np.concatenate([[lay.f(a), a], lay.y(robots, j)]),
+                                 np.concatenate([[1.0, -2.0], np.ones(n_a)]), 0.0, np.inf)
+                        rows.add(np.concatenate([[lay.f(a), a], ends(k)]),
+                                 np.concatenate([[1.0, -(self.cap - 2.0)], -np.ones(n_a if
+                                                 lay.closed else 1)]), -np.inf, 0.0)
         rows.flush(h)
         self.n_base_rows = h.getNumRow()
         self.cut_keys: set[bytes] = set()
@@ -267,7 +286,7 @@ class _Model:
         return n
 
     def queue_weighted_cut(self, members: NDArray[np.int64]) -> bool:
-        """Queue ``L y(D, S) + (L - 1) x(S', S) >= |S|`` (see :func:`.separation.weighted_violation`)."""
+        """Queue ``L y(D, S) + (L - 1) x(S', S) >= |S|`` (``separation.weighted_violation``)."""
         key = b"W" + np.sort(members).astype(np.int64).tobytes()
         if key in self.cut_keys:
             return False
@@ -376,7 +395,7 @@ class _Model:
             if not r:
                 continue
             v[lay.y(i, r[0])] = 1.0
-            cols = [lay.x(a, b) for a, b in zip(r[:-1], r[1:], strict=True)]
+            cols = [lay.x(a, b) for a, b in itertools.pairwise(r)]
             cols.append(lay.e(r[-1], i))
             v[cols] = 1.0
             if lay.flow:
@@ -441,7 +460,7 @@ def _local_search(inst: Instance, routes: list[list[int]], deadline: float) -> l
     def length(i: int, r: list[int]) -> float:
         if not r:
             return 0.0
-        s = rt[i, r[0]] + sum(tt[a, b] for a, b in zip(r[:-1], r[1:], strict=True))
+        s = rt[i, r[0]] + sum(tt[a, b] for a, b in itertools.pairwise(r))
         return float(s + (rt[i, r[-1]] if closed else 0.0))
 
     routes = [list(r) for r in routes]
@@ -469,13 +488,13 @@ def _local_search(inst: Instance, routes: list[list[int]], deadline: float) -> l
                         continue
                     lk = length(k, target)
                     for q in range(len(target) + 1):
-                        gain = base - (length(k, target[:q] + [t] + target[q:]) - lk)
+                        gain = base - (length(k, [*target[:q], t, *target[q:]]) - lk)
                         if gain > best[0]:
                             best = (gain, k, q)
                 if best[1] >= 0:
                     _, k, q = best
                     routes[i] = rest
-                    routes[k] = routes[k][:q] + [t] + routes[k][q:]
+                    routes[k] = [*routes[k][:q], t, *routes[k][q:]]
                     lens[i], lens[k] = length(i, routes[i]), length(k, routes[k])
                     improved = True
                 else:
@@ -489,9 +508,14 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
          warm_start: Solution | None, options: dict[str, Any], mip: bool) -> Result:
     t0 = time.perf_counter()
     opts: MipOptions = parse_options(options, n_jobs, _EXTRA)
+    if instance.n_tasks == 0:  # nothing to model; every route is empty and costs 0
+        empty = Solution([[] for _ in range(instance.n_robots)])
+        return Result("milp", Status.OPTIMAL, empty if mip else None, lower_bound=0.0,
+                      runtime_s=time.perf_counter() - t0, info={"model": "routing", "gap": 0.0,
+                      "nodes": 0, "mip_rel_gap": opts.mip_rel_gap})
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     stage: dict[str, float] = {}
-    model = _Model(instance, opts.threads, seed, opts.extra["flow"])
+    model = _Model(instance, opts.threads, seed, opts.extra["flow"], opts.extra["lift"])
     h = model.h
     stage["build"] = time.perf_counter() - t0
 
@@ -503,12 +527,16 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     cands: list[tuple[str, list[list[int]]]] = []
     if warm_start is not None:
         cands.append(("warm_start", [list(r) for r in warm_start.routes]))
-    if mip:
+    heuristic = opts.extra["heuristic"]
+    if heuristic not in ("nearest+ls", "nearest", "none"):
+        raise InputError("option", f"heuristic is {heuristic!r}; expected 'nearest+ls', "
+                                   "'nearest' or 'none'")
+    if mip and heuristic != "none":
         nr = nearest_routes(instance)
-        if opts.extra["local_search"]:
+        if heuristic == "nearest+ls":
             ls_deadline = min(deadline, time.perf_counter() + 0.05 * (time_limit or 20.0))
             nr = _local_search(instance, nr, ls_deadline)
-        cands.append(("nearest+ls" if opts.extra["local_search"] else "nearest", nr))
+        cands.append((heuristic, nr))
     for name, r in cands:
         c = model.route_cost(r)
         if c < best_cost - 1e-9:
@@ -538,6 +566,9 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     h.changeColsIntegrality(n_int, np.arange(n_int, dtype=np.int32),
                             np.full(n_int, highspy.HighsVarType.kInteger.value, dtype=np.uint8))
     h.setOptionValue("mip_rel_gap", opts.mip_rel_gap)
+    for key, value in (opts.extra["highs_options"] or {}).items():
+        if h.setOptionValue(str(key), value).name != "kOk":
+            raise InputError("option", f"highs_options: HiGHS rejects {key}={value!r}")
     if opts.mip_max_nodes is not None:
         h.setOptionValue("mip_max_nodes", opts.mip_max_nodes)
     interrupt = opts.extra["interrupt_infeasible"]
@@ -657,8 +688,11 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
         final model, all cuts included, to ``.mps``/``.lp``: a relaxation whose optimum is the
         routing optimum whenever the status is ``optimal``), ``interrupt_infeasible`` (stop a
         MIP round at the first infeasible integer solution, default true), ``root_rounds``
-        (LP cut rounds, default 200), ``local_search`` (improve the nearest-neighbour
-        incumbent, default true).
+        (LP cut rounds, default 200), ``heuristic`` (the starting incumbent: ``"nearest+ls"``,
+        the default, is :func:`~mrta_opt.constructive.nearest_routes` improved by a short
+        relocate/2-opt search; ``"nearest"``; or ``"none"``), ``flow`` (the single-commodity
+        flow rows, default true), ``lift`` (lifted flow bounds, default false: measured no
+        gain), ``highs_options`` (a mapping passed to HiGHS' ``setOptionValue``).
 
     Returns
     -------

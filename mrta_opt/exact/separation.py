@@ -1,11 +1,11 @@
 """Separation of subtour (DFJ) and rounded capacity cuts for the routing MILP.
 
 Every cut here is about a set ``S`` of tasks and says "the routes enter ``S`` at least ``r(S)``
-times", with ``r(S) = max(1, ceil(|S| / L_t))``: one entry kills a subtour (DFJ), ``ceil(|S| / L_t)``
-entries are needed because one route carries at most ``L_t`` tasks (the rounded capacity cut of
-CVRP with unit demands). The routing model writes entries as ``|S| - x(A(S))``, where ``x(A(S))``
-is the flow on arcs inside ``S`` (every task is entered exactly once), so only the LP values of
-task-to-task arcs and of depot-to-task arcs are needed.
+times", with ``r(S) = max(1, ceil(|S| / L_t))``: one entry kills a subtour (DFJ),
+``ceil(|S| / L_t)`` entries are needed because one route carries at most ``L_t`` tasks (the
+rounded capacity cut of CVRP with unit demands). The routing model writes entries as
+``|S| - x(A(S))``, where ``x(A(S))`` is the flow on arcs inside ``S`` (every task is entered
+exactly once), so only the LP values of task-to-task arcs and of depot-to-task arcs are needed.
 
 Three separators, all heuristics for the rounded cut but exact where stated:
 
@@ -41,7 +41,7 @@ def required_entries(size: int, cap: int) -> int:
 
 
 def violation(members: NDArray[np.int64], xt: NDArray[np.float64], cap: int) -> float:
-    """``r(S) - in(S)`` for the task set ``members`` under task-arc flow ``xt`` (``> 0``: violated)."""
+    """``r(S) - in(S)`` for the task set ``members`` under task-arc flow ``xt`` (> 0: violated)."""
     inside = float(xt[np.ix_(members, members)].sum())
     return required_entries(len(members), cap) - (len(members) - inside)
 
