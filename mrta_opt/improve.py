@@ -85,8 +85,9 @@ def solve_clustered_ls(
     -------
     Result
         Never costlier than the start; ``info`` holds ``clustered_ga_cost`` (or
-        ``start_cost``), ``warm_start_cost``, ``descent_cost``, ``final_cost`` and
-        ``iterations``; ``stage_times`` the seconds of the start method's stages and of
+        ``nearest_cost``), ``warm_start_cost``, ``descent_cost``, ``final_cost``,
+        ``iterations`` and ``ls_history`` (``[rounds, best cost]`` pairs; ``history`` is the
+        start method's own); ``stage_times`` the seconds of the start method's stages and of
         ``local_search``.
 
     Raises
@@ -137,10 +138,10 @@ def solve_clustered_ls(
         final = ev.cost
     info.update(descent_cost=float(stats["descent_cost"]), final_cost=final,
                 iterations=int(stats["iterations"]),
+                ls_history=[[int(k), float(c)] for k, c in stats["trace"]],
                 improvement=(start_cost - final) / start_cost if start_cost > 0 else 0.0)
     stage_times = {f"{start}/{k}": v for k, v in base.stage_times.items()}
     stage_times[start] = t_start
     stage_times["local_search"] = t_ls
-    history = (*base.history, (base.history[-1][0] if base.history else 0, final))
     return Result("clustered-ls", Status.FEASIBLE, solution, runtime_s=time.perf_counter() - t0,
-                  seed=seed, stage_times=stage_times, history=history, info=info)
+                  seed=seed, stage_times=stage_times, history=base.history, info=info)

@@ -27,6 +27,7 @@ that falls linearly to zero, and the best route set seen is kept.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numba
 import numpy as np
@@ -607,7 +608,7 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
 
 @numba.njit(cache=True)
 def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, ruin_min,
-            ruin_max, threshold, merge_share, state, best_rt, best_rl, trace):
+            ruin_max, threshold, merge_share, state, best_rt, best_rl):
     """Run ``n_iter`` rounds of ruin-recreate + descent from ``rt``, continuing ``state``.
 
     ``state`` = [rounds done, total rounds, best cost, current cost, descended]. ``rt``/``rl``
@@ -678,8 +679,6 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
             rt[:, :] = keep_rt
             rl[:] = keep_rl
             _index(rt, rl, route_of, pos_of)
-        if trace.shape[0] > done + it:
-            trace[done + it] = state[2]
     state[0] = done + n_iter
     state[3] = cur
 
@@ -698,7 +697,7 @@ def improve_routes(
     *,
     deadline: float | None = None,
     chunk: int = 50,
-) -> tuple[list[list[int]], dict[str, float | int]]:
+) -> tuple[list[list[int]], dict[str, Any]]:
     """Improve a feasible route set by local search and ruin-and-recreate.
 
     Parameters
@@ -722,7 +721,8 @@ def improve_routes(
     routes, info
         The best route set found (never costlier than the start) and counters:
         ``start_cost``, ``descent_cost`` (after the first descent), ``final_cost``,
-        ``iterations`` run.
+        ``iterations`` run, and ``trace``, ``(rounds, best cost)`` after the descent and after
+        every ``chunk`` rounds.
     """
     import time
 
@@ -733,28 +733,29 @@ def improve_routes(
     start = float(_cost(d, st.rt, st.rl, n_t, n_a))
     if n_t < 2:
         return st.to_routes(), {"start_cost": start, "descent_cost": start,
-                                "final_cost": start, "iterations": 0}
+                                "final_cost": start, "iterations": 0, "trace": [(0, start)]}
     neigh = neighbour_lists(instance, p.n_neighbours, p.n_start_neighbours)
     near = neighbour_lists(instance, max(p.ruin_max, 1), 0)
     best_rt = st.rt.copy()
     best_rl = st.rl.copy()
     state = np.array([0.0, float(p.ils_iterations), start, start, 0.0])
-    trace = np.zeros(0)
     flags = p.flags()
     # the first call does the descent and no rounds, to record its cost
     _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,
-            p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt, best_rl,
-            trace)
+            p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt, best_rl)
     descent = float(state[3])
     done = 0
+    trace: list[tuple[int, float]] = [(0, float(state[2]))]
     while done < p.ils_iterations:
         if deadline is not None and time.perf_counter() >= deadline:
             break
         step = min(chunk, p.ils_iterations - done)
         _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, step,
                 p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt,
-                best_rl, trace)
+                best_rl)
         done += step
+        trace.append((done, float(state[2])))
     best = RouteState(best_rt, best_rl)
     return best.to_routes(), {"start_cost": start, "descent_cost": descent,
-                              "final_cost": float(state[2]), "iterations": done}
+                              "final_cost": float(state[2]), "iterations": done,
+                              "trace": trace}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
+import itertools
 import math
 
 import numpy as np
@@ -14,9 +14,6 @@ from mrta_opt.errors import InputError
 from mrta_opt.localsearch import MOVES, LSParams, improve_routes
 from mrta_opt.methods import solve
 from mrta_opt.solution import Solution, evaluate
-
-HAS_PIPELINE = importlib.util.find_spec("mrta_opt.pipeline") is not None
-needs_pipeline = pytest.mark.skipif(not HAS_PIPELINE, reason="mrta_opt.pipeline not there yet")
 
 #: Share of the tiny instances on which clustered-ls must hit the brute-force optimum. All 60
 #: (from nearest) and 39 of 39 (from the clustered GA) did when this was written; before the
@@ -169,7 +166,6 @@ def test_tiny_instances_never_below_and_mostly_at_optimum() -> None:
     assert hits >= MIN_OPTIMAL_SHARE * len(insts)
 
 
-@needs_pipeline
 def test_never_worse_than_clustered_ga(case1: Instance) -> None:
     """The default start is the clustered GA, and the result is never costlier than it."""
     for seed in (0, 1):
@@ -178,7 +174,6 @@ def test_never_worse_than_clustered_ga(case1: Instance) -> None:
         assert res.cost <= res.info["clustered_ga_cost"] + 1e-9
 
 
-@needs_pipeline
 def test_tiny_instances_from_clustered_ga() -> None:
     """From the GA's start, tiny instances are also never below and mostly at the optimum."""
     insts = [i for i in tiny_instances(15) if i.n_robots > 1]
@@ -189,3 +184,21 @@ def test_tiny_instances_from_clustered_ga() -> None:
         assert res.cost >= opt - 1e-7 * max(1.0, opt)
         hits += math.isclose(res.cost, opt, rel_tol=1e-7, abs_tol=1e-7)
     assert hits >= MIN_OPTIMAL_SHARE * len(insts)
+
+
+def test_time_limit_caps_the_rounds() -> None:
+    """A tiny time limit stops the rounds early and still returns a checked, no-worse result."""
+    inst = paper_case(3, 0)
+    res = solve(inst, "clustered-ls", seed=0, start="nearest", time_limit=1e-3,
+                ils_iterations=100_000)
+    assert res.checked
+    assert res.info["iterations"] < 100_000
+    assert res.cost <= res.info["nearest_cost"] + 1e-9
+
+
+def test_ls_history_is_monotone(case1: Instance) -> None:
+    """The recorded best cost never rises over the rounds and ends at the final cost."""
+    res = solve(case1, "clustered-ls", seed=0, start="nearest", ils_iterations=200)
+    costs = [c for _, c in res.info["ls_history"]]
+    assert all(b <= a + 1e-9 for a, b in itertools.pairwise(costs))
+    assert costs[-1] == pytest.approx(res.cost)
