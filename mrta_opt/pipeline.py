@@ -146,6 +146,20 @@ def _workers(n_jobs: int) -> int:
     return (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
 
 
+def _executor_workers(executor: Any) -> int:
+    """Workers behind an executor, where it says (concurrent.futures, dask), else 1."""
+    n = getattr(executor, "_max_workers", None)
+    if isinstance(n, int) and n > 0:
+        return n
+    info = getattr(executor, "scheduler_info", None)
+    if callable(info):
+        try:
+            return max(1, len(info().get("workers", {})))
+        except Exception:  # a client that cannot answer still works, with fewer batches
+            return 1
+    return 1
+
+
 def _sum_history(runs: Sequence[RouteGAResult], limit: int = 1000) -> tuple[tuple[int, float], ...]:
     """Total NFE and total best cost, generation by generation (a stopped GA keeps its last)."""
     if not runs:
@@ -263,7 +277,10 @@ def solve_clustered_ga(
         rank[flat] = np.arange(len(flat))
     nonempty = [i for i in range(n_a) if len(dec.tasks_of_robot[i])]
     use_pool = executor is not None or (n_jobs != 1 and instance.n_tasks >= min_tasks)
-    workers = _workers(n_jobs) if use_pool else 1
+    if executor is not None:
+        workers = _executor_workers(executor)
+    else:
+        workers = _workers(n_jobs) if use_pool else 1
     if time_limit is not None:
         left = time_limit - (t_alg - t_start)
         share = max(left, 1e-3) * min(workers, max(1, len(nonempty))) / max(1, len(nonempty))
