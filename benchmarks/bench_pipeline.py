@@ -3,7 +3,8 @@
 For each case and seed: the three stage times of the paper's Table 2 (clustering, assigning,
 algorithm), the end-to-end time, the total cost, and its gap to the best proven lower bound
 available (``mrta_opt.exact.lower_bound``, the LP relaxation with cuts, given ``--bound-time``
-seconds; it is a bound on the routing optimum, so the true gap to the optimum is no larger).
+seconds; it is a bound on the routing optimum, so the true gap to the optimum is no larger;
+``none`` when it found no positive bound in the time).
 Then the issue's speed targets: case 5 end to end (< 0.5 s after warm-up), a 10-task cluster
 (< 20 ms) and, with ``--large``, 10,000 tasks and 500 robots (< 60 s, < 2 GB).
 Timings are wall-clock on a machine shared with other jobs.
@@ -59,19 +60,22 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'case':>4} {'seed':>4} {'tasks':>5} {'robots':>6} {'clust s':>8} {'assign s':>8} "
           f"{'alg s':>7} {'total s':>7} {'cost':>9} {'bound':>9} {'gap %':>6}")
     per_case: dict[int, list[tuple[float, float, float | None]]] = {c: [] for c in cases}
+    solved = []
     for case in cases:
         for seed in seeds:
             inst = paper_case(case, seed)
-            res = solve(inst, "clustered-ga", seed=seed, n_jobs=args.n_jobs)
-            lb = _bound(inst, args.bound_time)
-            gap = 100 * (res.cost - lb) / lb if lb else None
-            st = res.stage_times
-            print(f"{case:>4} {seed:>4} {inst.n_tasks:>5} {inst.n_robots:>6} "
-                  f"{st['clustering']:>8.4f} {st['assigning']:>8.4f} {st['algorithm']:>7.4f} "
-                  f"{res.runtime_s:>7.3f} {res.cost:>9.1f} "
-                  f"{lb if lb is not None else float('nan'):>9.1f} "
-                  f"{gap if gap is not None else float('nan'):>6.2f}", flush=True)
-            per_case[case].append((res.runtime_s, res.cost, gap))
+            solved.append((case, seed, inst, solve(inst, "clustered-ga", seed=seed,
+                                                   n_jobs=args.n_jobs)))
+    # bounds after all the timed solves: HiGHS' threads would otherwise compete with them
+    for case, seed, inst, res in solved:
+        lb = _bound(inst, args.bound_time)
+        gap = 100 * (res.cost - lb) / lb if lb else None
+        st = res.stage_times
+        print(f"{case:>4} {seed:>4} {inst.n_tasks:>5} {inst.n_robots:>6} "
+              f"{st['clustering']:>8.4f} {st['assigning']:>8.4f} {st['algorithm']:>7.4f} "
+              f"{res.runtime_s:>7.3f} {res.cost:>9.1f} "
+              + (f"{lb:>9.1f} {gap:>6.2f}" if lb else f"{'none':>9} {'n/a':>6}"), flush=True)
+        per_case[case].append((res.runtime_s, res.cost, gap))
     print("\nper case (mean over seeds):")
     for case, rows in per_case.items():
         gaps = [g for _, _, g in rows if g is not None]
