@@ -1,0 +1,315 @@
+"""Tests of mrta_opt.exact: the assignment model (eqs. 3-5) and the routing MILP.
+
+The MILP is checked against an exhaustive search written here (it shares no code with the
+solver): every task-to-robot assignment, each robot's tasks in their best order found by
+Held-Karp dynamic programming over subsets.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from mrta_opt import Instance, paper_case, uniform
+from mrta_opt.errors import InfeasibleInstanceError, InputError
+from mrta_opt.exact import lower_bound, solve_assignment, solve_milp
+from mrta_opt.methods import solve
+from mrta_opt.solution import Solution, evaluate
+from mrta_opt.status import Status
+
+# ---------------------------------------------------------------------------------------------
+# the independent brute force
+
+
+def _dist(a: np.ndarray, b: np.ndarray) -> float:
+    return math.hypot(float(a[0] - b[0]), float(a[1] - b[1]))
+
+
+def _best_path_costs(inst: Instance, robot: int) -> dict[int, float]:
+    """Cheapest route of ``robot`` through exactly the tasks of each bitmask (Held-Karp)."""
+    n = inst.n_tasks
+    start, tasks = inst.robots[robot], inst.tasks
+    # dp[mask][last] = cheapest path from the start through mask, ending at last
+    dp: dict[tuple[int, int], float] = {}
+    for j in range(n):
+        dp[(1 << j, j)] = _dist(start, tasks[j])
+    for mask in range(1, 1 << n):
+        for last in range(n):
+            c = dp.get((mask, last))
+            if c is None:
+                continue
+            for nxt in range(n):
+                if mask & (1 << nxt):
+                    continue
+                key = (mask | (1 << nxt), nxt)
+                cand = c + _dist(tasks[last], tasks[nxt])
+                if cand < dp.get(key, math.inf):
+                    dp[key] = cand
+    best: dict[int, float] = {0: 0.0}
+    for (mask, last), c in dp.items():
+        if inst.return_to_start:
+            c += _dist(tasks[last], start)
+        if c < best.get(mask, math.inf):
+            best[mask] = c
+    return best
+
+
+def brute_force_optimum(inst: Instance) -> float:
+    """Minimum total route length over every feasible route set."""
+    n, k, cap = inst.n_tasks, inst.n_robots, inst.cap
+    paths = [_best_path_costs(inst, i) for i in range(k)]
+    best = math.inf
+    for owner in itertools.product(range(k), repeat=n):
+        masks = [0] * k
+        for j, i in enumerate(owner):
+            masks[i] |= 1 << j
+        if any(bin(m).count("1") > cap for m in masks):
+            continue
+        best = min(best, sum(paths[i][m] for i, m in enumerate(masks)))
+    return best
+
+
+def brute_force_assignment(inst: Instance) -> float:
+    """Minimum of eqs. 3-5 (star distances, cap) over every assignment."""
+    c = inst.robot_task
+    best = math.inf
+    for owner in itertools.product(range(inst.n_robots), repeat=inst.n_tasks):
+        counts = np.bincount(np.array(owner, dtype=int), minlength=inst.n_robots)
+        if counts.max(initial=0) > inst.cap:
+            continue
+        best = min(best, float(sum(c[i, j] for j, i in enumerate(owner))))
+    return best
+
+
+def _tiny_cases() -> list[tuple[int, int, int, object, bool]]:
+    """(tasks, robots, seed, cap rule, closed) covering sizes 1-8, 1-3 robots, caps, both kinds."""
+    cases = []
+    rng = np.random.default_rng(20261213)
+    for k in range(40):
+        n_t = int(rng.integers(1, 9))
+        n_a = int(rng.integers(1, 4))
+        cap_rule = ("none", "tight", "loose")[k % 3]
+        closed = bool(k % 2)
+        cases.append((n_t, n_a, 100 + k, cap_rule, closed))
+    return cases
+
+
+def _make(n_t: int, n_a: int, seed: int, cap_rule: object, closed: bool) -> Instance:
+    cap = {"none": None, "tight": math.ceil(n_t / n_a), "loose": math.ceil(n_t / n_a) + 1}
+    return uniform(n_t, n_a, seed, box=100.0, max_tasks_per_robot=cap[str(cap_rule)],
+                   return_to_start=closed)
+
+
+# ---------------------------------------------------------------------------------------------
+# routing MILP
+
+
+@pytest.mark.parametrize(("n_t", "n_a", "seed", "cap_rule", "closed"), _tiny_cases())
+def test_milp_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: object,
+                                  closed: bool) -> None:
+    """On tiny instances the MILP's proven optimum equals the exhaustive optimum."""
+    inst = _make(n_t, n_a, seed, cap_rule, closed)
+    res = solve(inst, "milp", mip_rel_gap=0.0)
+    expected = brute_force_optimum(inst)
+    assert res.status is Status.OPTIMAL
+    assert res.checked
+    assert res.cost == pytest.approx(expected, rel=1e-7, abs=1e-7)
+    assert res.lower_bound is not None
+    assert res.lower_bound <= res.cost + 1e-6
+    assert res.lower_bound == pytest.approx(expected, rel=1e-6, abs=1e-6)
+
+
+def test_milp_one_robot_is_open_path_tsp() -> None:
+    """With one robot and no cap the optimum is the shortest open path over all orders."""
+    inst = uniform(7, 1, seed=5, max_tasks_per_robot=None)
+    best = min(evaluate(inst, Solution([list(p)])).cost
+               for p in itertools.permutations(range(inst.n_tasks)))
+    res = solve(inst, "milp")
+    assert res.status is Status.OPTIMAL
+    assert res.cost == pytest.approx(best, rel=1e-6)
+
+
+def test_milp_case1_optimal_and_bound(case1: Instance) -> None:
+    """Table 1 case 1 is proven optimal; its bound meets the cost and beats the heuristic."""
+    res = solve(case1, "milp")
+    near = solve(case1, "nearest")
+    assert res.status is Status.OPTIMAL
+    assert res.gap is not None and res.gap <= 1e-4
+    assert res.cost is not None and near.cost is not None and res.cost <= near.cost + 1e-9
+    for key in ("gap", "nodes", "mip_rel_gap"):
+        assert key in res.info
+
+
+def test_zero_tasks_is_trivially_optimal() -> None:
+    """No tasks: optimal, cost 0, every route empty, through solve() and the method itself."""
+    inst = Instance(robots=[[0.0, 0.0], [1.0, 1.0]], tasks=[], max_tasks_per_robot=2)
+    for res in (solve(inst, "milp"), solve_milp(inst)):
+        assert res.status is Status.OPTIMAL
+        assert res.solution is not None
+        assert res.solution.routes == ((), ())
+        assert res.lower_bound == 0.0
+    assert solve(inst, "assignment").cost == 0.0
+    assert solve_assignment(inst).status is Status.OPTIMAL
+
+
+def test_infeasible_cap_fails_before_any_solver(monkeypatch: pytest.MonkeyPatch) -> None:
+    """N_a * L_t < N_t raises InfeasibleInstanceError while building; HiGHS is never started."""
+    import highspy
+
+    calls: list[int] = []
+    original = highspy.Highs.__init__
+
+    def spy(self: object, *args: object, **kwargs: object) -> None:
+        calls.append(1)
+        original(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(highspy.Highs, "__init__", spy)
+    with pytest.raises(InfeasibleInstanceError, match="max_tasks_per_robot"):
+        Instance(robots=[[0, 0], [1, 1]], tasks=[[1, 2], [3, 4], [5, 6]], max_tasks_per_robot=1)
+    assert calls == []
+
+
+def test_time_limit_without_incumbent_is_no_solution() -> None:
+    """A limit hit before any solution exists gives no_solution and no routes, never zeros."""
+    inst = uniform(40, 6, seed=1)
+    res = solve(inst, "milp", time_limit=1e-3, heuristic="none")
+    assert res.status is Status.NO_SOLUTION
+    assert res.solution is None
+    assert res.cost is None
+
+
+def test_node_limit_with_incumbent_is_feasible_and_checked() -> None:
+    """With a node limit the heuristic incumbent comes back feasible (or optimal), checked."""
+    inst = uniform(40, 6, seed=1)
+    res = solve(inst, "milp", mip_max_nodes=0, root_rounds=1)
+    assert res.status in (Status.FEASIBLE, Status.OPTIMAL)
+    assert res.checked
+    assert res.lower_bound is not None and res.cost is not None
+    assert res.lower_bound <= res.cost + 1e-6
+
+
+def test_node_limit_runs_are_repeatable() -> None:
+    """Two node-limited runs with the same seed give the same routes and bound."""
+    inst = uniform(30, 5, seed=2)
+    a = solve(inst, "milp", mip_max_nodes=5)
+    b = solve(inst, "milp", mip_max_nodes=5)
+    assert a.solution == b.solution
+    assert a.lower_bound == pytest.approx(b.lower_bound)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_warm_start_never_worse(seed: int) -> None:
+    """Under a tight limit the MILP returns the warm start or better, never something worse."""
+    inst = uniform(40, 6, seed=seed)
+    warm = solve(inst, "nearest")
+    assert warm.solution is not None and warm.cost is not None
+    for limit in (1e-3, 0.2):
+        res = solve(inst, "milp", time_limit=limit, warm_start=warm.solution, heuristic="none")
+        assert res.status.has_solution
+        assert res.cost is not None and res.cost <= warm.cost + 1e-9
+
+
+def test_warm_start_from_optimum_is_kept() -> None:
+    """Starting from a proven optimum, the MILP proves it again and returns the same cost."""
+    inst = uniform(12, 3, seed=4)
+    first = solve(inst, "milp")
+    assert first.solution is not None
+    again = solve(inst, "milp", warm_start=first.solution)
+    assert again.status is Status.OPTIMAL
+    assert again.cost == pytest.approx(first.cost, rel=1e-9)
+
+
+@pytest.mark.parametrize("suffix", [".mps", ".lp"])
+@pytest.mark.parametrize("closed", [False, True])
+def test_exported_model_resolves_to_same_optimum(tmp_path, suffix: str, closed: bool) -> None:  # type: ignore[no-untyped-def]
+    """The exported model, solved by highspy alone, has the MILP's optimum as its optimum."""
+    import highspy
+
+    inst = uniform(9, 3, seed=7, return_to_start=closed)
+    path = tmp_path / f"model{suffix}"
+    res = solve(inst, "milp", mip_rel_gap=0.0, write_model=str(path))
+    assert path.exists()
+    h = highspy.Highs()
+    h.silent()
+    h.setOptionValue("threads", 1)
+    h.setOptionValue("mip_rel_gap", 0.0)
+    h.readModel(str(path))
+    h.run()
+    assert h.modelStatusToString(h.getModelStatus()) == "Optimal"
+    assert h.getInfo().objective_function_value == pytest.approx(res.cost, rel=1e-6)
+
+
+def test_unknown_and_bad_options_are_rejected() -> None:
+    """Misspelt or mistyped options raise InputError naming them instead of being ignored."""
+    inst = uniform(5, 2, seed=0)
+    with pytest.raises(InputError, match="timelimit"):
+        solve(inst, "milp", timelimit=1.0)
+    with pytest.raises(InputError, match="mip_rel_gap"):
+        solve(inst, "milp", mip_rel_gap="0.1")
+    with pytest.raises(InputError, match="write_model"):
+        solve(inst, "milp", write_model="model.txt")
+    with pytest.raises(InputError, match="threads"):
+        solve(inst, "assignment", threads=0)
+
+
+def test_threads_can_change_between_solves() -> None:
+    """Asking for another thread count later in the process works (HiGHS' scheduler reset)."""
+    inst = uniform(10, 2, seed=3)
+    a = solve(inst, "milp", threads=1)
+    b = solve(inst, "milp", threads=2)
+    c = solve(inst, "assignment", threads=1)
+    assert a.cost == pytest.approx(b.cost, rel=1e-9)
+    assert c.status is Status.OPTIMAL
+
+
+def test_lower_bound_is_below_optimum(case1: Instance) -> None:
+    """The cheap LP bound is positive and never above the proven optimum."""
+    lb = lower_bound(case1, time_limit=5.0)
+    res = solve(case1, "milp")
+    assert res.cost is not None
+    assert 0.0 < lb <= res.cost + 1e-6
+
+
+# ---------------------------------------------------------------------------------------------
+# assignment (eqs. 3-5)
+
+
+@pytest.mark.parametrize(("n_t", "n_a", "seed", "cap_rule", "closed"), _tiny_cases()[:15])
+def test_assignment_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: object,
+                                        closed: bool) -> None:
+    """The assignment objective is the exhaustive minimum of eqs. 3-5; it claims no bound."""
+    inst = _make(n_t, n_a, seed, cap_rule, closed)
+    res = solve(inst, "assignment")
+    assert res.status is Status.OPTIMAL
+    assert res.lower_bound is None
+    assert res.info["assignment_objective"] == pytest.approx(brute_force_assignment(inst),
+                                                             rel=1e-9, abs=1e-9)
+    assert res.checked
+
+
+def test_assignment_orders_by_nearest_neighbour(line: Instance) -> None:
+    """One robot on a line gets its tasks in nearest-neighbour order from its start."""
+    res = solve(line, "assignment")
+    assert res.solution is not None
+    assert res.solution.routes == ((0, 2, 1),)
+    assert res.cost == pytest.approx(3.0)
+
+
+def test_assignment_not_below_routing_optimum(case1: Instance) -> None:
+    """Its path cost is a feasible route set's cost, so never below the routing optimum."""
+    a = solve(case1, "assignment")
+    m = solve(case1, "milp")
+    assert a.cost is not None and m.cost is not None
+    assert a.cost >= m.cost - 1e-6
+
+
+def test_paper_case2_builds_and_bounds() -> None:
+    """Case 2's LP bound is below a heuristic cost (cheap; the proof itself is benchmarked)."""
+    inst = paper_case(2, 0)
+    lb = lower_bound(inst, time_limit=5.0)
+    near = solve(inst, "nearest")
+    assert near.cost is not None
+    assert 0.0 < lb < near.cost
