@@ -270,7 +270,7 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
             if method == "ga" and (case, seed, "clustered-ga") in entries:
                 target = entries[(case, seed, "clustered-ga")]["row"].get("cost")
                 if target is not None:
-                    extra["target_cost"] = target
+                    extra["target"] = target
             if method == "milp":
                 best = _best_routes(entries, case, seed)
                 if best is not None:
