@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -84,7 +85,7 @@ def brute_force_assignment(inst: Instance) -> float:
     return best
 
 
-def _tiny_cases() -> list[tuple[int, int, int, object, bool]]:
+def _tiny_cases() -> list[tuple[int, int, int, str, bool]]:
     """(tasks, robots, seed, cap rule, closed) covering sizes 1-8, 1-3 robots, caps, both kinds."""
     cases = []
     rng = np.random.default_rng(20261213)
@@ -97,7 +98,7 @@ def _tiny_cases() -> list[tuple[int, int, int, object, bool]]:
     return cases
 
 
-def _make(n_t: int, n_a: int, seed: int, cap_rule: object, closed: bool) -> Instance:
+def _make(n_t: int, n_a: int, seed: int, cap_rule: str, closed: bool) -> Instance:
     cap = {"none": None, "tight": math.ceil(n_t / n_a), "loose": math.ceil(n_t / n_a) + 1}
     return uniform(n_t, n_a, seed, box=100.0, max_tasks_per_robot=cap[str(cap_rule)],
                    return_to_start=closed)
@@ -108,7 +109,7 @@ def _make(n_t: int, n_a: int, seed: int, cap_rule: object, closed: bool) -> Inst
 
 
 @pytest.mark.parametrize(("n_t", "n_a", "seed", "cap_rule", "closed"), _tiny_cases())
-def test_milp_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: object,
+def test_milp_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: str,
                                   closed: bool) -> None:
     """On tiny instances the MILP's proven optimum equals the exhaustive optimum."""
     inst = _make(n_t, n_a, seed, cap_rule, closed)
@@ -117,7 +118,7 @@ def test_milp_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: objec
     assert res.status is Status.OPTIMAL
     assert res.checked
     assert res.cost == pytest.approx(expected, rel=1e-7, abs=1e-7)
-    assert res.lower_bound is not None
+    assert res.lower_bound is not None and res.cost is not None
     assert res.lower_bound <= res.cost + 1e-6
     assert res.lower_bound == pytest.approx(expected, rel=1e-6, abs=1e-6)
 
@@ -224,7 +225,8 @@ def test_warm_start_from_optimum_is_kept() -> None:
 
 @pytest.mark.parametrize("suffix", [".mps", ".lp"])
 @pytest.mark.parametrize("closed", [False, True])
-def test_exported_model_resolves_to_same_optimum(tmp_path, suffix: str, closed: bool) -> None:  # type: ignore[no-untyped-def]
+def test_exported_model_resolves_to_same_optimum(tmp_path: Path, suffix: str,
+                                                 closed: bool) -> None:
     """The exported model, solved by highspy alone, has the MILP's optimum as its optimum."""
     import highspy
 
@@ -278,7 +280,7 @@ def test_lower_bound_is_below_optimum(case1: Instance) -> None:
 
 
 @pytest.mark.parametrize(("n_t", "n_a", "seed", "cap_rule", "closed"), _tiny_cases()[:15])
-def test_assignment_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: object,
+def test_assignment_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: str,
                                         closed: bool) -> None:
     """The assignment objective is the exhaustive minimum of eqs. 3-5; it claims no bound."""
     inst = _make(n_t, n_a, seed, cap_rule, closed)
