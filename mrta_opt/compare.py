@@ -42,6 +42,9 @@ DEFAULT_METHODS = ("nearest", "assignment", "clustered-ga", "clustered-ls", "ort
                    "milp")
 #: Imitation-learning methods, run on the fire scenario of the same case sizes.
 FIRE_METHODS = ("mmp", "clustered-mmp")
+#: Which model a method's status speaks of; every cost is the routing cost of its routes.
+MODEL_OF = {"assignment": "assignment (eqs. 3-5)", "mmp": "fire dispatch",
+            "clustered-mmp": "fire dispatch"}
 
 
 @dataclass(frozen=True)
@@ -162,6 +165,7 @@ def run_unit(case: int, seed: int, method: str, time_limit: float | None, n_jobs
     wall = time.perf_counter() - t0
     row = res.to_record()
     row.update(case=case, n_tasks=inst.n_tasks, n_robots=inst.n_robots,
+               model=MODEL_OF.get(method, "routing"),
                cap=inst.max_tasks_per_robot, scenario="fire" if fire else "uniform",
                time_limit_s=time_limit, wall_s=wall, error="")
     return {"row": row,
@@ -370,7 +374,7 @@ def _frame(entries: dict[tuple[int, int, str], dict[str, Any]],
         df.loc[~routing, "speedup_vs_ga"] = float("nan")
     for pkg, ver in versions.items():
         df[f"version_{pkg}"] = ver
-    front = ["case", "seed", "method", "status", "n_tasks", "n_robots", "cost", "makespan",
+    front = ["case", "seed", "method", "model", "status", "n_tasks", "n_robots", "cost", "makespan",
              "lower_bound", "best_bound", "opt_gap", "best_known", "gap_to_best_known",
              "runtime_s", "speedup_vs_ga", "checked"]
     cols = [c for c in front if c in df] + [c for c in df if c not in front]

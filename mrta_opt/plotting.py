@@ -65,13 +65,20 @@ def plot_solution(instance: Instance, solution: Solution, ax: Any = None, *,
 
 
 def plot_convergence(histories: dict[str, Sequence[tuple[int, float]]], ax: Any = None, *,
-                     title: str = "Best total cost against fitness evaluations") -> Any:
-    """Best cost against NFE, one line per labelled history."""
+                     title: str = "Best total cost against fitness evaluations",
+                     log_x: bool = True) -> Any:
+    """Best cost against NFE, one line per labelled history (the paper's Figs. 5-6).
+
+    ``log_x`` (default) puts NFE on a log axis: the clustered GA stops orders of magnitude
+    earlier than the non-clustering GA, and a linear axis hides its whole curve.
+    """
     ax = _axes(ax)
     for label, hist in histories.items():
         if len(hist):
             h = np.asarray(hist, dtype=float)
-            ax.step(h[:, 0], h[:, 1], where="post", label=label)
+            ax.step(np.maximum(h[:, 0], 1), h[:, 1], where="post", label=label)
+    if log_x:
+        ax.set_xscale("log")
     ax.set_xlabel("number of fitness evaluations (NFE)")
     ax.set_ylabel("total cost")
     ax.set_title(title)

@@ -58,6 +58,9 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
     d["opt_gap_pct"] = 100 * _col(d, "opt_gap")
     d["best_known_gap_pct"] = 100 * _col(d, "gap_to_best_known")
     d["runtime"] = _col(d, "runtime_s")
+    # 'optimal' of the assignment model (eqs. 3-5) says nothing about the routing optimum
+    model = d["model"] if "model" in d else pd.Series("routing", index=d.index)
+    d["routing_optimal"] = (d["status"] == "optimal") & (model == "routing")
     t = d.groupby(["case", "method"]).agg(
         seeds=("seed", "nunique"),
         mean_cost=("cost", "mean"),
@@ -65,7 +68,7 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
         worst_gap_pct=("opt_gap_pct", "max"),
         mean_gap_to_best_known_pct=("best_known_gap_pct", "mean"),
         mean_runtime_s=("runtime", "mean"),
-        optimal=("status", lambda s: int((s == "optimal").sum())),
+        proven_optimal=("routing_optimal", "sum"),
     )
     return t.reset_index()
 
@@ -134,6 +137,10 @@ def paper_tables(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
             "clustering MMP planning time (s), ours": ours("clustered-mmp", "runtime_s"),
             "non-clustering MMP bid evaluations, ours": ours("mmp", "bid_evaluations"),
             "clustering MMP bid evaluations, ours": ours("clustered-mmp", "bid_evaluations"),
+            "non-clustering MMP mission time (s, fire model), ours": ours("mmp",
+                                                                          "fire_makespan_s"),
+            "clustering MMP mission time (s, fire model), ours": ours("clustered-mmp",
+                                                                      "fire_makespan_s"),
         })
         out["table5_mmp_profit"] = table({
             "non-clustering MMP average profit, paper": paper("mmp_profit"),
@@ -181,7 +188,7 @@ def claims_table(df: pd.DataFrame) -> pd.DataFrame:
             "ours": f"up to {best:.1f}x (GA time to the clustered cost, capped; the GA reached "
                     f"the target in {100 * reach:.0f}% of runs, a capped run gives a lower "
                     "bound on the speedup)",
-            "verdict": "holds" if best >= 10 else "holds, smaller" if best > 1 else "does not hold",
+            "verdict": _speedup_verdict(best, reach),
         })
     ok = df[~df["status"].isin(FAILED)]
     if {"mmp", "clustered-mmp"} <= set(ok["method"]) and PROFIT in ok:
@@ -197,19 +204,36 @@ def claims_table(df: pd.DataFrame) -> pd.DataFrame:
         })
         tm = ok[ok["method"] == "mmp"].groupby("case")["runtime_s"].mean()
         tc = ok[ok["method"] == "clustered-mmp"].groupby("case")["runtime_s"].mean()
+        t_ratio = float((tm / tc).max())
+        b_ratio = float("nan")
         if "bid_evaluations" in ok:
             bm = ok[ok["method"] == "mmp"].groupby("case")["bid_evaluations"].mean()
             bc = ok[ok["method"] == "clustered-mmp"].groupby("case")["bid_evaluations"].mean()
-            bid = f"; bid evaluations {float((bm / bc).max()):.1f}x fewer at most"
+            b_ratio = float((bm / bc).max())
+        if t_ratio >= 2:
+            verdict = "holds"
+        elif b_ratio >= 2:
+            verdict = ("does not hold in wall-clock time (k-means and the assignment cost more "
+                       "than the greedy dispatch they save); holds in bid evaluations")
         else:
-            bid = ""
+            verdict = "does not hold"
         rows.append({
             "claim": "Clustering MMP is much faster than MMP (Table 4)",
             "paper": "19x-57x less total time",
-            "ours": f"planning time ratio up to {float((tm / tc).max()):.1f}x{bid}",
-            "verdict": "holds" if float((tm / tc).max()) >= 2 else "holds in bid counts only",
+            "ours": f"planning time MMP / clustered MMP at most {t_ratio:.2f}x; bid evaluations "
+                    f"up to {b_ratio:.1f}x fewer",
+            "verdict": verdict,
         })
     return pd.DataFrame(rows)
+
+
+def _speedup_verdict(best: float, reach: float) -> str:
+    if best >= 10:
+        return "holds (10x or more)"
+    if reach < 1 and best > 1:
+        return (f"holds: in {100 * (1 - reach):.0f}% of runs the non-clustering GA did not reach "
+                f"the clustered cost within the cap at all (speedup at least {best:.1f}x)")
+    return "holds, smaller" if best > 1 else "does not hold"
 
 
 def _md(df: pd.DataFrame, floatfmt: str = ".3f") -> str:
