@@ -34,8 +34,11 @@ The loop
 2. MIP: HiGHS's branch and bound on the current rows, given the incumbent (the warm start, or
    :func:`~mrta_opt.constructive.nearest_routes` improved by a short local search) by
    ``setSolution``. A solution callback checks every integer solution HiGHS finds: feasible
-   ones update the incumbent, infeasible ones give cuts and (by default) stop the solve, since an
-   infeasible incumbent would prune the rest of the tree.
+   ones update the incumbent, infeasible ones give cuts for the next round. (Stopping the round
+   at the first such solution is an option; measured slower, so off by default.) Up to 60 tasks
+   single-commodity flow rows (flow out of a task counts the route's tasks so far, at most
+   ``L_t``) make the model complete, so one round suffices; beyond that their size costs more
+   than the restarts they save (measured), and the pure cut loop is used.
 3. Add those cuts and solve again, until HiGHS's optimum is itself feasible (proven optimal) or
    the time or node limit is hit. Every round's model is a relaxation, so every round's
    ``mip_dual_bound`` is a proven lower bound; the best is reported.
@@ -71,9 +74,10 @@ __all__ = ["lower_bound", "solve_milp"]
 _log = logging.getLogger(__name__)
 
 _INT_TOL = 1e-5
+_FLOW_MAX_TASKS = 60
 _VIOL_TOL = 1e-4
-_EXTRA = {"interrupt_infeasible": (bool, True), "root_rounds": (int, 200),
-          "heuristic": (str, "nearest+ls"), "flow": (bool, True),
+_EXTRA = {"interrupt_infeasible": (bool, False), "root_rounds": (int, 200),
+          "heuristic": (str, "nearest+ls"), "flow": (str, "auto"),
           "lift": (bool, False),
           "highs_options": (dict, None)}
 
@@ -515,7 +519,14 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
                       "nodes": 0, "mip_rel_gap": opts.mip_rel_gap})
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     stage: dict[str, float] = {}
-    model = _Model(instance, opts.threads, seed, opts.extra["flow"], opts.extra["lift"])
+    flow_opt = opts.extra["flow"]
+    if flow_opt not in ("auto", "on", "off"):
+        raise InputError("option", f"flow is {flow_opt!r}; expected 'auto', 'on' or 'off'")
+    # measured (benchmarks/bench_exact.py): the flow rows halve the time to optimality at
+    # 50 tasks, but beyond ~60 tasks their size slows HiGHS's root so much that the pure cut
+    # loop reaches a better bound in 60 s (100/10: 0.83% gap without, 1.3% with)
+    use_flow = flow_opt == "on" or (flow_opt == "auto" and instance.n_tasks <= _FLOW_MAX_TASKS)
+    model = _Model(instance, opts.threads, seed, use_flow, opts.extra["lift"])
     h = model.h
     stage["build"] = time.perf_counter() - t0
 
@@ -572,7 +583,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     if opts.mip_max_nodes is not None:
         h.setOptionValue("mip_max_nodes", opts.mip_max_nodes)
     interrupt = opts.extra["interrupt_infeasible"]
-    state = {"cuts": 0, "found": 0, "infeasible": 0}
+    state = {"cuts": 0, "found": 0, "infeasible": 0, "stop": 0}
     found_routes: list[tuple[float, list[list[int]]]] = []
 
     def on_solution(e: Any) -> None:
@@ -585,15 +596,22 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
             state["infeasible"] += 1
             state["cuts"] += k
             if interrupt and k > 0:
-                e.interrupt()
+                state["stop"] = 1
         else:
             found_routes.append((model.route_cost(routes), routes))
 
+    def on_interrupt_check(e: Any) -> None:
+        # HiGHS reads the interrupt flag only in this callback, not in the solution callback,
+        # and keeps it between runs, so it is written every time
+        e.interrupt(bool(state["stop"]))
+
     h.cbMipSolution.subscribe(on_solution)
+    h.cbMipInterrupt.subscribe(on_interrupt_check)
     proven, mip_rounds, nodes, hit_limit = False, 0, 0, ""
     status_text = ""
     while True:
         mip_rounds += 1
+        state["stop"] = 0
         model.flush()
         if best_routes is not None:
             cols = model.columns_of(best_routes)
@@ -639,6 +657,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
             hit_limit = status_text  # interrupted without a cut: nothing left to add
             break
     h.cbMipSolution.unsubscribe(on_solution)
+    h.cbMipInterrupt.unsubscribe(on_interrupt_check)
     stage["branch_and_cut"] = time.perf_counter() - t1
     model.flush()
     if opts.write_model:
@@ -687,12 +706,13 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
         ``mip_max_nodes`` (node limit per MIP round, deterministic), ``write_model`` (export the
         final model, all cuts included, to ``.mps``/``.lp``: a relaxation whose optimum is the
         routing optimum whenever the status is ``optimal``), ``interrupt_infeasible`` (stop a
-        MIP round at the first infeasible integer solution, default true), ``root_rounds``
+        MIP round at the first integer solution that gives a new cut; default false: measured
+        worse, since HiGHS then restarts its root over and over and never closes the gap), ``root_rounds``
         (LP cut rounds, default 200), ``heuristic`` (the starting incumbent: ``"nearest+ls"``,
         the default, is :func:`~mrta_opt.constructive.nearest_routes` improved by a short
         relocate/2-opt search; ``"nearest"``; or ``"none"``), ``flow`` (the single-commodity
-        flow rows, default true), ``lift`` (lifted flow bounds, default false: measured no
-        gain), ``highs_options`` (a mapping passed to HiGHS' ``setOptionValue``).
+        flow rows: ``"on"``, ``"off"`` or ``"auto"``, the default: on up to 60 tasks),
+        ``lift`` (lifted flow bounds, default false: measured no gain), ``highs_options`` (a mapping passed to HiGHS' ``setOptionValue``).
 
     Returns
     -------
