@@ -702,17 +702,21 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
     warm_start
         A feasible Solution: the run starts from it and never returns anything worse.
     **options
-        ``mip_rel_gap`` (default ``1e-4``; ``optimal`` means proven within it), ``threads``,
-        ``mip_max_nodes`` (node limit per MIP round, deterministic), ``write_model`` (export the
-        final model, all cuts included, to ``.mps``/``.lp``: a relaxation whose optimum is the
-        routing optimum whenever the status is ``optimal``), ``interrupt_infeasible`` (stop a
-        MIP round at the first integer solution that gives a new cut; default false: measured
-        worse, since HiGHS then restarts its root over and over and never closes the gap), ``root_rounds``
-        (LP cut rounds, default 200), ``heuristic`` (the starting incumbent: ``"nearest+ls"``,
-        the default, is :func:`~mrta_opt.constructive.nearest_routes` improved by a short
-        relocate/2-opt search; ``"nearest"``; or ``"none"``), ``flow`` (the single-commodity
-        flow rows: ``"on"``, ``"off"`` or ``"auto"``, the default: on up to 60 tasks),
-        ``lift`` (lifted flow bounds, default false: measured no gain), ``highs_options`` (a mapping passed to HiGHS' ``setOptionValue``).
+        - ``mip_rel_gap``: default ``1e-4``; ``optimal`` means proven within it.
+        - ``threads``: HiGHS threads (default ``n_jobs``).
+        - ``mip_max_nodes``: node limit per MIP round (deterministic, unlike time).
+        - ``write_model``: export the final model, all cuts included, to ``.mps``/``.lp``; a
+          relaxation whose optimum is the routing optimum whenever the status is ``optimal``.
+        - ``heuristic``: the starting incumbent; ``"nearest+ls"`` (default:
+          :func:`~mrta_opt.constructive.nearest_routes` improved by a short relocate/2-opt
+          search), ``"nearest"`` or ``"none"``.
+        - ``flow``: single-commodity flow rows, ``"on"``, ``"off"`` or ``"auto"`` (default: on
+          up to 60 tasks).
+        - ``interrupt_infeasible``: stop a MIP round at the first integer solution that gives
+          a new cut (default false: measured worse; HiGHS then redoes its root over and over).
+        - ``root_rounds``: LP cut rounds at the root (default 200).
+        - ``lift``: lifted flow bounds (default false: measured no gain).
+        - ``highs_options``: a mapping passed to HiGHS' ``setOptionValue``.
 
     Returns
     -------
