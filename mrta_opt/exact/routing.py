@@ -314,19 +314,21 @@ class _Model:
             self.pending.add(idx, val, float(s), np.inf)
         return True
 
-    def separate_fractional(self, v: NDArray[np.float64], limit: int = 300) -> int:
+    def separate_fractional(self, v: NDArray[np.float64], limit: int = 300,
+                            deadline: float = math.inf) -> int:
         """Queue violated set cuts for an LP point; return how many were queued."""
         y, x, _ = self.split(v)
         depot_in = y.sum(axis=0)
         cap, n_t = self.cap, self.lay.n_t
         capped = cap < n_t
         cands: list[NDArray[np.int64]] = list(sep.component_sets(x))
-        cands += sep.greedy_sets(x, cap)
-        cands += sep.flow_sets(x, depot_in, None)
+        cands += sep.greedy_sets(x, cap, deadline=deadline)
+        cands += sep.flow_sets(x, depot_in, None, deadline=deadline)
         if capped:
-            cands += sep.flow_sets(x, depot_in, cap)
+            cands += sep.flow_sets(x, depot_in, cap, deadline=deadline)
             if cap > 1:
-                cands += sep.flow_sets(x, depot_in, cap, task_weight=(cap - 1) / cap)
+                cands += sep.flow_sets(x, depot_in, cap, task_weight=(cap - 1) / cap,
+                                       deadline=deadline)
         scored: list[tuple[float, int, NDArray[np.int64]]] = []
         seen: set[bytes] = set()
         for s in cands:
@@ -433,7 +435,7 @@ class _Model:
             if len(history) > 6 and history[-1] - history[-6] <= 1e-5 * max(1.0, abs(obj)):
                 break  # tailing off: branching does better from here
             v = np.array(h.getSolution().col_value)
-            found = self.separate_fractional(v)
+            found = self.separate_fractional(v, deadline=deadline)
             _log.debug("root round %d: LP %.4f, %d cuts", rounds, obj, found)
             if found == 0:
                 break

@@ -20,6 +20,7 @@ Three separators, all heuristics for the rounded cut but exact where stated:
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import scipy.sparse as sp
@@ -75,7 +76,8 @@ def component_sets(xt: NDArray[np.float64]) -> list[NDArray[np.int64]]:
 
 def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int | None,
               seeds: NDArray[np.int64] | None = None,
-              task_weight: float = 1.0) -> list[NDArray[np.int64]]:
+              task_weight: float = 1.0,
+              deadline: float = math.inf) -> list[NDArray[np.int64]]:
     """Most violated fractional cut through each seed task, by max-flow.
 
     The network has a source ``s`` (all depots merged), the tasks, and a sink ``t``. Arcs carry the
@@ -106,6 +108,8 @@ def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int |
     found: list[NDArray[np.int64]] = []
     seen: set[bytes] = set()
     for v in seeds:
+        if time.perf_counter() >= deadline:
+            break
         wv = base_w.copy()
         wv[len(rows) + len(dj) + int(v)] = big
         g = sp.csr_matrix((wv.astype(np.int32), (base_r, base_c)), shape=(n + 2, n + 2))
@@ -140,7 +144,8 @@ def _reachable(g: sp.csr_matrix, start: int) -> NDArray[np.bool_]:
     return seen
 
 
-def greedy_sets(xt: NDArray[np.float64], cap: int, max_sets: int = 400) -> list[NDArray[np.int64]]:
+def greedy_sets(xt: NDArray[np.float64], cap: int, max_sets: int = 400,
+                deadline: float = math.inf) -> list[NDArray[np.int64]]:
     """Grow a set from every seed task, always adding the task most connected to it.
 
     Every prefix whose rounded capacity (or DFJ) cut is violated is kept; per seed only the
@@ -153,6 +158,8 @@ def greedy_sets(xt: NDArray[np.float64], cap: int, max_sets: int = 400) -> list[
     out: list[NDArray[np.int64]] = []
     seen: set[bytes] = set()
     for seed in range(n):
+        if time.perf_counter() >= deadline:
+            break
         if np.all(sym[seed] <= _EPS):
             continue
         in_set = np.zeros(n, dtype=bool)
