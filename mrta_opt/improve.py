@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from .errors import CheckFailedError, InputError
 from .instance import Instance
 from .localsearch import LSParams, improve_routes
 from .result import Result
@@ -131,8 +131,10 @@ def solve_clustered_ls(
     t_ls = time.perf_counter() - t1
     solution = Solution(new_routes)
     ev = evaluate(instance, solution)
-    if not ev.feasible or ev.cost > start_cost:
-        # rounding on the search's matrix may disagree in the last bits; keep the start then
+    if not ev.feasible:
+        raise CheckFailedError(f"clustered-ls: the local search broke the routes: {ev.reason}")
+    if ev.cost > start_cost:
+        # the search's matrix and the check may disagree in the last bits; keep the start then
         solution, final = Solution(routes), start_cost
     else:
         final = ev.cost
