@@ -111,9 +111,14 @@ def _make(n_t: int, n_a: int, seed: int, cap_rule: str, closed: bool) -> Instanc
 @pytest.mark.parametrize(("n_t", "n_a", "seed", "cap_rule", "closed"), _tiny_cases())
 def test_milp_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: str,
                                   closed: bool) -> None:
-    """On tiny instances the MILP's proven optimum equals the exhaustive optimum."""
+    """On tiny instances the MILP's proven optimum equals the exhaustive optimum.
+
+    Half the cases run without the flow rows, so the pure cut loop (cuts at integer points,
+    repeated MIP rounds) is checked too.
+    """
     inst = _make(n_t, n_a, seed, cap_rule, closed)
-    res = solve(inst, "milp", mip_rel_gap=0.0)
+    flow = "off" if (seed // 2) % 2 else "on"
+    res = solve(inst, "milp", mip_rel_gap=0.0, flow=flow)
     expected = brute_force_optimum(inst)
     assert res.status is Status.OPTIMAL
     assert res.checked
@@ -242,6 +247,13 @@ def test_exported_model_resolves_to_same_optimum(tmp_path: Path, suffix: str,
     h.run()
     assert h.modelStatusToString(h.getModelStatus()) == "Optimal"
     assert h.getInfo().objective_function_value == pytest.approx(res.cost, rel=1e-6)
+
+
+def test_infeasible_warm_start_is_rejected() -> None:
+    """A warm start over the cap is an input error, even when the method is called directly."""
+    inst = uniform(4, 2, seed=0, max_tasks_per_robot=2)
+    with pytest.raises(InputError, match="warm_start"):
+        solve_milp(inst, warm_start=Solution([[0, 1, 2], [3]]))
 
 
 def test_unknown_and_bad_options_are_rejected() -> None:

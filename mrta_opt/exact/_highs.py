@@ -22,11 +22,15 @@ _SCHEDULER_THREADS: int | None = None
 
 
 def threads_for(requested: int) -> int:
-    """Make the HiGHS scheduler use ``requested`` threads (reset it only if that changes)."""
+    """Make the HiGHS scheduler use ``requested`` threads (reset it only if that changes).
+
+    The first call in a process also resets it, in case other code ran HiGHS before with
+    another count. Not safe while another thread of this process is inside a HiGHS solve.
+    """
     global _SCHEDULER_THREADS
     import highspy
 
-    if _SCHEDULER_THREADS is not None and requested != _SCHEDULER_THREADS:
+    if requested != _SCHEDULER_THREADS:
         highspy.Highs.resetGlobalScheduler(True)
     _SCHEDULER_THREADS = requested
     return requested

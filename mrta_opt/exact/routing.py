@@ -64,7 +64,7 @@ from ..constructive import nearest_routes
 from ..errors import InputError
 from ..instance import Instance
 from ..result import Result
-from ..solution import Solution
+from ..solution import Solution, evaluate
 from ..status import Status
 from . import separation as sep
 from ._highs import MipOptions, parse_options, threads_for
@@ -539,6 +539,9 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     source = ""
     cands: list[tuple[str, list[list[int]]]] = []
     if warm_start is not None:
+        ev = evaluate(instance, warm_start)
+        if not ev.feasible:
+            raise InputError("warm_start", f"is infeasible: {ev.reason}")
         cands.append(("warm_start", [list(r) for r in warm_start.routes]))
     heuristic = opts.extra["heuristic"]
     if heuristic not in ("nearest+ls", "nearest", "none"):
