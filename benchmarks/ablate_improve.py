@@ -22,7 +22,10 @@ from mrta_opt.methods import solve
 def variants(base: LSParams) -> dict[str, LSParams]:
     out = {"default": base, "descent only": replace(base, ils_iterations=0)}
     for m in MOVES:
-        out[f"no {m}"] = replace(base, moves=tuple(x for x in base.moves if x != m))
+        if m in base.moves:
+            out[f"no {m}"] = replace(base, moves=tuple(x for x in base.moves if x != m))
+        else:
+            out[f"with {m}"] = replace(base, moves=(*base.moves, m))
     out["lean relocate+2opt*+2opt"] = replace(
         base, moves=("relocate", "two_opt_star", "two_opt"))
     out["no swap+cross"] = replace(

@@ -70,7 +70,7 @@ class LSParams:
         forces them): greedy insertion alone never merges routes, even when one robot doing
         all the work is optimal (closed routes, say).
     moves
-        Which move families are on; names from :data:`MOVES`.
+        Which move families are on; names from :data:`MOVES` (all but ``cross`` by default).
     """
 
     # measured on Table 1 cases 2-5 (benchmarks/ablate_improve.py): 6 neighbours cost as
@@ -84,7 +84,9 @@ class LSParams:
     ruin_max: int = 30
     accept_threshold: float = 0.01
     merge_share: float = 0.2
-    moves: tuple[str, ...] = MOVES
+    # cross-exchange (segments of 2+ swapped) measured neutral on cost (+0.04% and -0.04% on
+    # two sets of instances) for ~8% of the time, so it is off unless asked for
+    moves: tuple[str, ...] = tuple(m for m in MOVES if m != "cross")
 
     def __post_init__(self) -> None:
         for name in ("n_neighbours", "max_segment", "ruin_min", "ruin_max"):
