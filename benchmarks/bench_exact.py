@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\n## largest size proven within {tl:g} s (seed 0, stop at the first failure)")
         print(header)
         largest = None
-        for n_t, n_a in [(60, 8), (70, 9), (80, 10), (100, 10)]:
+        for n_t, n_a in [(60, 8), (70, 9), (80, 10), (90, 10), (100, 10)]:
             inst = uniform(n_t, n_a, 0)
             t0 = time.perf_counter()
             res = solve(inst, "milp", time_limit=tl, threads=a.threads)

@@ -35,7 +35,7 @@ The loop
    :func:`~mrta_opt.constructive.nearest_routes` improved by a short local search) by
    ``setSolution``. A solution callback checks every integer solution HiGHS finds: feasible
    ones update the incumbent, infeasible ones give cuts for the next round. (Stopping the round
-   at the first such solution is an option; measured slower, so off by default.) Up to 60 tasks
+   at the first such solution is an option; measured slower, so off by default.) Up to 80 tasks
    single-commodity flow rows (flow out of a task counts the route's tasks so far, at most
    ``L_t``) make the model complete, so one round suffices; beyond that their size costs more
    than the restarts they save (measured), and the pure cut loop is used.
@@ -74,7 +74,7 @@ __all__ = ["lower_bound", "solve_milp"]
 _log = logging.getLogger(__name__)
 
 _INT_TOL = 1e-5
-_FLOW_MAX_TASKS = 60
+_FLOW_MAX_TASKS = 80
 _VIOL_TOL = 1e-4
 _EXTRA = {"interrupt_infeasible": (bool, False), "root_rounds": (int, 200),
           "heuristic": (str, "nearest+ls"), "flow": (str, "auto"),
@@ -524,9 +524,10 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     flow_opt = opts.extra["flow"]
     if flow_opt not in ("auto", "on", "off"):
         raise InputError("option", f"flow is {flow_opt!r}; expected 'auto', 'on' or 'off'")
-    # measured (benchmarks/bench_exact.py): the flow rows halve the time to optimality at
-    # 50 tasks, but beyond ~60 tasks their size slows HiGHS's root so much that the pure cut
-    # loop reaches a better bound in 60 s (100/10: 0.83% gap without, 1.3% with)
+    # measured (2 threads, shared machine): with the flow rows 50/8 is proven in 8-18 s against
+    # 20-60 s without, 70/9 in 53 s against a 0.1% gap at 60 s, 80/10 in 27 s against 24 s;
+    # at 100/10 their size slows HiGHS's root so that the pure cut loop reaches the better
+    # bound in 60 s (0.83% gap without, 1.3% with)
     use_flow = flow_opt == "on" or (flow_opt == "auto" and instance.n_tasks <= _FLOW_MAX_TASKS)
     model = _Model(instance, opts.threads, seed, use_flow, opts.extra["lift"])
     h = model.h
@@ -716,7 +717,7 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
           :func:`~mrta_opt.constructive.nearest_routes` improved by a short relocate/2-opt
           search), ``"nearest"`` or ``"none"``.
         - ``flow``: single-commodity flow rows, ``"on"``, ``"off"`` or ``"auto"`` (default: on
-          up to 60 tasks).
+          up to 80 tasks).
         - ``interrupt_infeasible``: stop a MIP round at the first integer solution that gives
           a new cut (default false: measured worse; HiGHS then redoes its root over and over).
         - ``root_rounds``: LP cut rounds at the root (default 200).
