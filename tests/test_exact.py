@@ -17,6 +17,7 @@ import pytest
 from mrta_opt import Instance, paper_case, uniform
 from mrta_opt.errors import InfeasibleInstanceError, InputError
 from mrta_opt.exact import lower_bound, solve_assignment, solve_milp
+from mrta_opt.exact._highs import threads_for
 from mrta_opt.methods import solve
 from mrta_opt.solution import Solution, evaluate
 from mrta_opt.status import Status
@@ -241,7 +242,7 @@ def test_exported_model_resolves_to_same_optimum(tmp_path: Path, suffix: str,
     assert path.exists()
     h = highspy.Highs()
     h.silent()
-    h.setOptionValue("threads", 1)
+    h.setOptionValue("threads", threads_for(1))  # the process-wide scheduler, as the solver does
     h.setOptionValue("mip_rel_gap", 0.0)
     h.readModel(str(path))
     h.run()
@@ -302,6 +303,22 @@ def test_assignment_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule:
     assert res.info["assignment_objective"] == pytest.approx(brute_force_assignment(inst),
                                                              rel=1e-9, abs=1e-9)
     assert res.checked
+
+
+def test_assignment_exported_model_has_same_optimum(tmp_path: Path) -> None:
+    """The exported assignment model, solved by highspy alone, has the same objective."""
+    import highspy
+
+    inst = uniform(8, 3, seed=2)
+    path = tmp_path / "assignment.mps"
+    res = solve(inst, "assignment", write_model=str(path))
+    h = highspy.Highs()
+    h.silent()
+    h.setOptionValue("threads", threads_for(1))  # the process-wide scheduler, as the solver does
+    h.readModel(str(path))
+    h.run()
+    assert h.getInfo().objective_function_value == pytest.approx(
+        res.info["assignment_objective"], rel=1e-7)
 
 
 def test_assignment_orders_by_nearest_neighbour(line: Instance) -> None:

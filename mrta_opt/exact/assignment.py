@@ -63,7 +63,7 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
         unimodular), so HiGHS needs no incumbent. Accepted so that every method has one signature.
     **options
         ``mip_rel_gap``, ``threads``, ``mip_max_nodes``, ``write_model`` (``.mps``/``.lp``, written
-        by cvxpy's HiGHS interface through a second, export-only solve).
+        by HiGHS itself during the solve through its ``write_model_to_file`` option).
 
     Returns
     -------
