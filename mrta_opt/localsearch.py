@@ -8,20 +8,23 @@ written once for both kinds of route. Moves are tried only between a task ``u`` 
 keeps a sweep near-linear in ``N_t``; HGS-style timestamps skip a pair whose two routes have not
 changed since it was last tried. The cap ``L_t`` is checked before any move is scored.
 
-Moves (each can be switched off, for the ablation in ``benchmarks/bench_improve.py``):
+Moves (each can be switched off, for the ablation in ``benchmarks/ablate_improve.py``):
 
-* ``relocate`` / ``oropt_inter``: a segment of 1 (resp. 2..3) tasks moved behind ``v`` in another
-  route, possibly reversed;
-* ``swap`` / ``cross``: segments of 1 (resp. up to 3) tasks exchanged between two routes;
+* ``relocate`` / ``oropt_inter``: a segment of 1 (resp. 2..``max_segment``) tasks moved behind
+  ``v`` in another route, possibly reversed;
+* ``swap`` / ``cross``: segments of 1 (resp. up to ``max_segment``) tasks exchanged between two
+  routes (``cross`` is off by default: it measured neutral);
 * ``two_opt_star``: the tails of two routes exchanged (``v`` then ``u`` joined);
 * ``two_opt_star_rev``: the heads joined instead, ``u`` then ``v`` and ``v``'s head backwards,
   ``u``'s tail backwards at the start of ``v``'s route (this merges two routes into one);
 * ``two_opt``: a stretch of one route reversed;
-* ``oropt_intra``: a segment of 1..3 tasks moved elsewhere in its own route.
+* ``oropt_intra``: a segment of 1..``max_segment`` tasks moved elsewhere in its own route.
 
-The perturbation (``ils``) removes a task and its nearest neighbours and reinserts them by
-cheapest insertion, then runs the local search; a worse result is accepted within a threshold
-that falls linearly to zero, and the best route set seen is kept.
+Each round of the perturbation removes a random task and its nearest neighbours and reinserts
+them by cheapest insertion (in a share of the rounds only into robots that still have tasks, so
+that routes can merge), then runs the local search again; a worse result is accepted within a
+threshold that falls linearly to zero, and the best route set seen is kept. The stop is a round
+budget, so the result depends only on the seed; a deadline can cut it short.
 """
 
 from __future__ import annotations
