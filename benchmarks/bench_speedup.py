@@ -6,7 +6,8 @@ clustered GA, then the non-clustering GA until its cost reaches the clustered GA
 was reached, and the speedup (non-clustering time / clustered time; a lower bound, marked ``>=``,
 when the cap was hit). Timings are wall-clock on a machine shared with other jobs.
 
-Run: ``python benchmarks/bench_speedup.py [--cases 1,2,3,4,5] [--seeds 0,1,2] [--cap 60]``.
+Run: ``python benchmarks/bench_speedup.py [--cases 1,2,3,4,5] [--seeds 0,1,2] [--cap 60]
+[--restart-after N]``.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--cap", type=float, default=60.0, help="seconds for the non-clustering GA")
     ap.add_argument("--n-jobs", type=int, default=1)
+    ap.add_argument("--restart-after", type=int, default=300,
+                    help="GA restarts after this many stagnant generations (300; 0: never)")
     args = ap.parse_args(argv)
     cases = [int(c) for c in args.cases.split(",")]
     seeds = [int(s) for s in args.seeds.split(",")]
@@ -35,14 +38,16 @@ def main(argv: list[str] | None = None) -> None:
     solve(paper_case(1, 0), "clustered-ga", seed=0)
     solve(paper_case(1, 0), "ga", seed=0, max_iterations=2)
     print(f"warm-up (kernel load/compile): {time.perf_counter() - t:.2f} s")
-    print(f"python {platform.python_version()}, cap {args.cap:g} s, n_jobs={args.n_jobs}")
+    print(f"python {platform.python_version()}, cap {args.cap:g} s, n_jobs={args.n_jobs}, "
+          f"restart_after={args.restart_after}")
     print(f"{'case':>4} {'seed':>4} {'clust cost':>10} {'clust s':>8} {'ga cost':>9} {'ga s':>7} "
           f"{'reached':>7} {'speedup':>9} {'ga/clust cost':>13}")
     rows: dict[int, list[dict]] = {c: [] for c in cases}
     for case in cases:
         for seed in seeds:
             out = speedup_experiment(paper_case(case, seed), seed, cap_s=args.cap,
-                                     n_jobs=args.n_jobs)
+                                     n_jobs=args.n_jobs,
+                                     restart_after=args.restart_after or None)
             rows[case].append(out)
             mark = ">=" if out["speedup_is_lower_bound"] else "  "
             print(f"{case:>4} {seed:>4} {out['clustered_cost']:>10.1f} "

@@ -112,9 +112,20 @@ def test_warm_start_in_population(case1):
     assert res.cost <= base.cost + 1e-9
 
 
+def test_restarts_keep_the_best(case1):
+    """With restarts the run's best survives fresh populations: the history never rises, the
+    answer is the best seen, and the restarts are counted."""
+    res = solve(case1, "ga", seed=0, max_iterations=400, restart_after=20)
+    assert res.info["restarts"] >= 1
+    best = [h[1] for h in res.history]
+    assert best == sorted(best, reverse=True)
+    assert res.cost == pytest.approx(best[-1])
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field"),
-    [({"bogus": 1}, "option"), ({"ca_probability": 2.0}, "ca_probability"),
+    [({"bogus": 1}, "option"), ({"restart_after": 0}, "restart_after"),
+     ({"ca_probability": 2.0}, "ca_probability"),
      ({"target": float("inf")}, "target"), ({"stop": "x"}, "stop")],
 )
 def test_bad_options_rejected(case1, kwargs, field):

@@ -63,7 +63,8 @@ __all__ = [
     "total_cost",
 ]
 
-_OPTIONS = ("target", "stop", "max_iterations", "no_improvement", "ca_probability")
+_OPTIONS = ("target", "stop", "max_iterations", "no_improvement", "ca_probability",
+            "restart_after")
 
 #: Defaults of this GA: more mutants than the clustered GA, since one population searches the
 #: whole instance (measured on Table 1 cases 1-2: the clustered defaults stall far above the
@@ -329,7 +330,10 @@ def solve_ga(
         ``target``: stop once the best cost is at most this; ``stop``: a criterion replacing the
         default (the calibrated polynomial in ``N_t``, which the target replaces when given);
         ``max_iterations``, ``no_improvement``: added criteria; ``ca_probability`` (default 0.2):
-        the chance that a crossover or mutation acts on ``CA`` rather than ``CT``.
+        the chance that a crossover or mutation acts on ``CA`` rather than ``CT``;
+        ``restart_after`` (default ``None``, the paper's GA): after this many generations without
+        the current population improving, draw a fresh random population (the run's best is
+        kept aside), a multi-start remedy for the stagnation this GA shows on Table 1 cases.
 
     Returns
     -------
@@ -348,6 +352,10 @@ def solve_ga(
     p_ca = options.get("ca_probability", 0.2)
     if isinstance(p_ca, bool) or not isinstance(p_ca, int | float) or not 0 <= p_ca <= 1:
         raise InputError("ca_probability", f"is {p_ca!r}; expected a number in [0, 1]")
+    restart_after = options.get("restart_after")
+    if restart_after is not None and (isinstance(restart_after, bool)
+                                      or not isinstance(restart_after, int) or restart_after < 1):
+        raise InputError("restart_after", f"is {restart_after!r}; expected a whole number >= 1")
     target = options.get("target")
     if target is not None and (isinstance(target, bool) or not isinstance(target, int | float)
                                or not math.isfinite(target)):
@@ -390,8 +398,11 @@ def solve_ga(
     per_gen = prm.n_children + prm.n_mutants
     w_swap, w_rev = prm.mutation_probs
     best = float(fit[0])
+    best_ca, best_ct = ca_pop[0].copy(), ct_pop[0].copy()
     hist = [np.array([best])]
     it, last_imp, stopped_by = 0, 0, "max_iterations"
+    # the current population's own progress, for restarts; best/last_imp are over the whole run
+    epoch_best, epoch_imp, restarts = best, 0, 0
     while it < prm.max_iterations:
         if best <= goal:
             stopped_by = "TargetCost"
@@ -401,24 +412,40 @@ def solve_ga(
         if it > 0 and crit(state):
             stopped_by = fired(crit, state) or type(crit).__name__
             break
+        if restart_after is not None and it - epoch_imp >= restart_after:
+            ca_pop, ct_pop = _initial(npop, n_a, n_t, cap, rng)
+            fit = np.array([total_cost(ca_pop[p], ct_pop[p], robots, tasks, closed)
+                            for p in range(npop)])
+            order = np.argsort(fit, kind="mergesort")
+            ca_pop, ct_pop, fit = ca_pop[order], ct_pop[order], fit[order]
+            epoch_best, epoch_imp = float(fit[0]), it
+            restarts += 1
         steps = min(safe_steps(crit, state), prm.max_iterations - it)
+        if restart_after is not None:
+            steps = max(1, min(steps, restart_after - (it - epoch_imp)))
         out = np.empty(steps)
         ca_pop, ct_pop, fit, done = _generations(
             ca_pop, ct_pop, fit, robots, tasks, cap, closed, rng, steps, prm.n_children,
             prm.n_mutants, prm.tournament_size, w_swap, w_rev, float(p_ca), goal, out)
         out = out[:done]
-        better = np.flatnonzero(np.diff(out, prepend=best) < 0)
+        better = np.flatnonzero(np.diff(out, prepend=epoch_best) < 0)
         if better.size:
-            last_imp = it + 1 + int(better[-1])
-            best = float(out[-1])
+            epoch_imp = it + 1 + int(better[-1])
+            epoch_best = float(out[-1])
+        run_best = np.minimum.accumulate(np.concatenate([[best], out]))[1:]
+        gained = np.flatnonzero(np.diff(run_best, prepend=best) < 0)
+        if gained.size:
+            last_imp = it + 1 + int(gained[-1])
+            best = float(run_best[-1])
+            best_ca, best_ct = ca_pop[0].copy(), ct_pop[0].copy()
         it += done
-        hist.append(out)
+        hist.append(run_best)
     if best <= goal:
         stopped_by = "TargetCost"
     hb = np.concatenate(hist)
     hn = npop + per_gen * np.arange(len(hb), dtype=np.int64)
     idx = np.unique(np.linspace(0, len(hb) - 1, min(len(hb), 1000)).round().astype(np.int64))
-    routes = decode(ca_pop[0], ct_pop[0])
+    routes = decode(best_ca, best_ct)
     info = {
         "target": None if target is None else float(target),
         "target_reached": None if target is None else bool(best <= goal),
@@ -427,6 +454,8 @@ def solve_ga(
         "last_improvement": int(last_imp),
         "nfe": int(npop + it * per_gen),
         "ca_probability": float(p_ca),
+        "restart_after": restart_after,
+        "restarts": restarts,
         "population": prm.population,
         "termination": rule_source or "target/limits",
         "time_limit": time_limit,
@@ -445,13 +474,17 @@ def speedup_experiment(
     n_jobs: int = 1,
     params: GAParams | Mapping[str, Any] | None = None,
     ga_params: GAParams | Mapping[str, Any] | None = None,
+    restart_after: int | None = 300,
 ) -> dict[str, Any]:
     """The paper's Tables 2-3 experiment on one instance: clustered GA, then the GA to its cost.
 
     Both run in this process, one after the other, through :func:`mrta_opt.methods.solve` (so
     both answers pass the independent check). The non-clustering GA stops when its best cost
     reaches the clustered GA's cost, or after ``cap_s`` seconds. ``params`` go to the clustered
-    GA, ``ga_params`` to the non-clustering one (default :data:`NC_PARAMS`).
+    GA, ``ga_params`` and ``restart_after`` to the non-clustering one (defaults
+    :data:`NC_PARAMS` and restarts after 300 stagnant generations: without them this GA
+    stalls for good a few per cent above the clustered cost and never reaches the target, so
+    the experiment would only measure the cap; ``restart_after=None`` runs the plain GA).
 
     Returns
     -------
@@ -468,7 +501,7 @@ def speedup_experiment(
     rc = solve(instance, "clustered-ga", seed=seed, n_jobs=n_jobs, params=params)
     assert rc.cost is not None
     rg = solve(instance, "ga", seed=seed, time_limit=float(cap_s), params=ga_params,
-               target=rc.cost)
+               target=rc.cost, restart_after=restart_after)
     assert rg.cost is not None
     reached = bool(rg.info.get("target_reached"))
     return {
@@ -486,6 +519,7 @@ def speedup_experiment(
         "ga_time_s": rg.runtime_s,
         "ga_nfe": rg.info.get("nfe"),
         "ga_iterations": rg.info.get("iterations"),
+        "ga_restarts": rg.info.get("restarts"),
         "target_reached": reached,
         "speedup": rg.runtime_s / rc.runtime_s if rc.runtime_s > 0 else math.inf,
         "speedup_is_lower_bound": not reached,
