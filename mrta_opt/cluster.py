@@ -135,9 +135,13 @@ def _kmeans(
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     from sklearn.cluster import KMeans
     from sklearn.exceptions import ConvergenceWarning
+    from threadpoolctl import threadpool_limits
 
     km = KMeans(n_clusters=k, n_init=n_init, random_state=seed)
-    with warnings.catch_warnings():
+    # small problems on one OpenMP thread: on a busy 2-core machine the threads' barriers cost
+    # 60-150 ms per fit against 15-30 ms single-threaded (Table 1 sizes, measured)
+    threads = 1 if len(uniq) * k <= _FULL_ARCS else None
+    with warnings.catch_warnings(), threadpool_limits(limits=threads, user_api="openmp"):
         # with at least k distinct points k-means++ starts from k distinct centres; should Lloyd's
         # iterations still empty a cluster, an empty cluster is a valid answer here (a robot
         # without tasks), so that warning carries no information for us

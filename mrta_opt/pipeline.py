@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from .assign import assign_robots, robot_cluster_costs
 from .cluster import partition
 from .errors import InputError
-from .ga.clustered import GAParams, RouteGAResult, solve_route
+from .ga.clustered import GAParams, RouteGAResult, as_params, solve_route
 from .ga.termination import (
     Criterion,
     MaxIterations,
@@ -177,19 +177,6 @@ def _sum_history(runs: Sequence[RouteGAResult], limit: int = 1000) -> tuple[tupl
     return tuple((int(nfe[i]), float(best[i])) for i in idx)
 
 
-def _params(value: Any) -> GAParams:
-    if value is None:
-        return GAParams()
-    if isinstance(value, GAParams):
-        return value
-    if isinstance(value, Mapping):
-        try:
-            return GAParams(**value)
-        except TypeError as exc:
-            raise InputError("params", f"is {dict(value)!r:.80}: {exc}") from None
-    raise InputError("params", f"is {value!r:.60}; expected GAParams or a dict of its fields")
-
-
 def solve_clustered_ga(
     instance: Instance,
     *,
@@ -241,7 +228,7 @@ def solve_clustered_ga(
     if unknown:
         raise InputError("option", f"{unknown[0]!r} is not an option of clustered-ga; expected "
                          f"one of {list(_OPTIONS)}")
-    prm = _params(params)
+    prm = as_params(params)
     n_init = options.get("n_init", 10)
     min_tasks = options.get("parallel_min_tasks", PARALLEL_MIN_TASKS)
     if isinstance(min_tasks, bool) or not isinstance(min_tasks, int) or min_tasks < 0:

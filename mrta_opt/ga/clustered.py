@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numba
 import numpy as np
@@ -22,7 +24,7 @@ from ..errors import InputError
 from .operators import mutate, pmx_cut, route_cost, tournament, two_points
 from .termination import Criterion, StopState, default_rule, fired, safe_steps
 
-__all__ = ["GAParams", "RouteGAResult", "local_distances", "solve_route"]
+__all__ = ["GAParams", "RouteGAResult", "as_params", "local_distances", "solve_route"]
 
 
 @dataclass(frozen=True)
@@ -89,6 +91,26 @@ class GAParams:
         """Probabilities of swap and of reversion (insertion takes the rest)."""
         s = float(sum(self.mutation_weights))
         return self.mutation_weights[0] / s, self.mutation_weights[1] / s
+
+
+def as_params(value: Any) -> GAParams:
+    """``value`` as :class:`GAParams`: ``None`` (defaults), an instance, or a dict of its fields.
+
+    Raises
+    ------
+    InputError
+        On an unknown field (``params``) or a bad value (that field).
+    """
+    if value is None:
+        return GAParams()
+    if isinstance(value, GAParams):
+        return value
+    if isinstance(value, Mapping):
+        try:
+            return GAParams(**value)
+        except TypeError as exc:
+            raise InputError("params", f"is {dict(value)!r:.80}: {exc}") from None
+    raise InputError("params", f"is {value!r:.60}; expected GAParams or a dict of its fields")
 
 
 @dataclass(frozen=True, eq=False)

@@ -39,7 +39,7 @@ from ..instance import Instance
 from ..result import Result
 from ..solution import Solution
 from ..status import Status
-from .clustered import GAParams, _survivors
+from .clustered import GAParams, _survivors, as_params
 from .operators import mutate, pmx_cut, tournament, two_points
 from .termination import (
     Criterion,
@@ -341,14 +341,12 @@ def solve_ga(
         Status ``feasible``; ``info`` holds ``target``, ``target_reached``, ``stopped_by``,
         ``iterations`` and ``nfe``; ``history`` the ``(nfe, best_cost)`` curve (Fig. 6).
     """
-    from ..pipeline import _params
-
     t0 = time.perf_counter()
     unknown = sorted(set(options) - set(_OPTIONS))
     if unknown:
         raise InputError("option", f"{unknown[0]!r} is not an option of ga; expected one of "
                          f"{list(_OPTIONS)}")
-    prm = NC_PARAMS if params is None else _params(params)
+    prm = NC_PARAMS if params is None else as_params(params)
     p_ca = options.get("ca_probability", 0.2)
     if isinstance(p_ca, bool) or not isinstance(p_ca, int | float) or not 0 <= p_ca <= 1:
         raise InputError("ca_probability", f"is {p_ca!r}; expected a number in [0, 1]")

@@ -261,7 +261,7 @@ def default_rule() -> tuple[PolynomialIterations, str]:
         ``source`` is the file read, or ``"fallback"`` when it does not exist.
     """
     if DEFAULT_MODEL.exists():
-        return load_rule(DEFAULT_MODEL), str(DEFAULT_MODEL)
+        return load_rule(DEFAULT_MODEL), str(DEFAULT_MODEL.relative_to(DEFAULT_MODEL.parents[1]))
     return PolynomialIterations(_FALLBACK_COEFFICIENTS), "fallback"
 
 
