@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seeds", default="0,1,2")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--warm-limit", type=float, default=20.0,
-                   help="seconds for the clustered-ls warm start of cases 3-5")
+                   help="seconds per warm-start candidate (clustered-ls, ortools), cases 3-5")
     p.add_argument("--skip-ladder", action="store_true")
     a = p.parse_args(argv)
     seeds = [int(s) for s in a.seeds.split(",")]
@@ -77,16 +77,19 @@ def main(argv: list[str] | None = None) -> None:
     for case in (3, 4, 5):
         inst = paper_case(case, 0)
         t0 = time.perf_counter()
-        lp = lower_bound(inst, time_limit=tl, threads=a.threads)
+        lp = lower_bound(inst, time_limit=min(tl, 30.0), threads=a.threads)
         lp_s = time.perf_counter() - t0
         near = solve(inst, "nearest")
         warm, source = near, "nearest"
-        try:
-            ls = solve(inst, "clustered-ls", time_limit=a.warm_limit)
-            if ls.cost is not None and near.cost is not None and ls.cost < near.cost:
-                warm, source = ls, "clustered-ls"
-        except Exception as exc:  # another team's method; fall back to nearest, say so
-            print(f"  (clustered-ls failed: {type(exc).__name__}: {exc}; using nearest)")
+        for method in ("clustered-ls", "ortools"):
+            try:
+                other = solve(inst, method, time_limit=a.warm_limit)
+            except Exception as exc:  # another team's method; fall back, and say so
+                print(f"  ({method} failed: {type(exc).__name__}: {exc})")
+                continue
+            print(f"  warm-start candidate {method}: {other.cost:.2f}")
+            if other.cost is not None and warm.cost is not None and other.cost < warm.cost:
+                warm, source = other, method
         t0 = time.perf_counter()
         res = solve(inst, "milp", time_limit=tl, threads=a.threads, warm_start=warm.solution)
         wall = time.perf_counter() - t0

@@ -114,11 +114,11 @@ def test_milp_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: str,
                                   closed: bool) -> None:
     """On tiny instances the MILP's proven optimum equals the exhaustive optimum.
 
-    Half the cases run without the flow rows, so the pure cut loop (cuts at integer points,
-    repeated MIP rounds) is checked too.
+    The cases cycle through the three flow modes, so the pure cut loop (cuts at integer
+    points, repeated MIP rounds) and both ways of adding the flow rows are checked.
     """
     inst = _make(n_t, n_a, seed, cap_rule, closed)
-    flow = "off" if (seed // 2) % 2 else "on"
+    flow = ("off", "on", "late")[(seed // 2) % 3]
     res = solve(inst, "milp", mip_rel_gap=0.0, flow=flow)
     expected = brute_force_optimum(inst)
     assert res.status is Status.OPTIMAL

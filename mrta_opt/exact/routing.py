@@ -35,10 +35,12 @@ The loop
    :func:`~mrta_opt.constructive.nearest_routes` improved by a short local search) by
    ``setSolution``. A solution callback checks every integer solution HiGHS finds: feasible
    ones update the incumbent, infeasible ones give cuts for the next round. (Stopping the round
-   at the first such solution is an option; measured slower, so off by default.) Up to 80 tasks
-   single-commodity flow rows (flow out of a task counts the route's tasks so far, at most
-   ``L_t``) make the model complete, so one round suffices; beyond that their size costs more
-   than the restarts they save (measured), and the pure cut loop is used.
+   at the first such solution is an option; measured slower, so off by default.) Before the
+   MIP, single-commodity flow rows (the flow out of a task counts the route's tasks so far, at
+   most ``L_t``) are added on the arcs that survived fixing: they make the model complete for
+   open routes, so one round suffices, and after fixing they are small. Measured: on every arc
+   from the start they halve the time to optimality at 50 tasks but slow HiGHS's root at 100;
+   without them the loop needs many restarts.
 3. Add those cuts and solve again, until HiGHS's optimum is itself feasible (proven optimal) or
    the time or node limit is hit. Every round's model is a relaxation, so every round's
    ``mip_dual_bound`` is a proven lower bound; the best is reported.
@@ -74,11 +76,9 @@ __all__ = ["lower_bound", "solve_milp"]
 _log = logging.getLogger(__name__)
 
 _INT_TOL = 1e-5
-_FLOW_MAX_TASKS = 80
 _VIOL_TOL = 1e-4
 _EXTRA = {"interrupt_infeasible": (bool, False), "root_rounds": (int, 200),
-          "heuristic": (str, "nearest+ls"), "flow": (str, "auto"),
-          "lift": (bool, False),
+          "heuristic": (str, "nearest+ls"), "flow": (str, "late"),
           "highs_options": (dict, None)}
 
 
@@ -159,14 +159,13 @@ class _Rows:
 class _Model:
     """The routing MILP in a fresh :class:`highspy.Highs`, and its cut bookkeeping."""
 
-    def __init__(self, instance: Instance, threads: int, seed: int, flow: bool,
-                 lift: bool = True) -> None:
+    def __init__(self, instance: Instance, threads: int, seed: int) -> None:
         import highspy
 
         self.inst = instance
         self.cap = instance.cap
         n_a, n_t = instance.n_robots, instance.n_tasks
-        self.lay = lay = _Layout(n_a, n_t, instance.return_to_start, flow)
+        self.lay = lay = _Layout(n_a, n_t, instance.return_to_start)
         self.h = h = highspy.Highs()
         h.silent()
         h.setOptionValue("threads", threads_for(threads))
@@ -180,9 +179,6 @@ class _Model:
         upper[lay.x(np.arange(n_t), np.arange(n_t))] = 0.0
         if self.cap == 1:
             upper[lay.x0: lay.e0] = 0.0
-        if flow:
-            upper[lay.n_arcs:] = float(self.cap)
-            upper[lay.f(lay.x(np.arange(n_t), np.arange(n_t)))] = 0.0
         none = np.array([], dtype=np.int32)
         h.addCols(lay.n_cols, cost, np.zeros(lay.n_cols), upper, 0, none, none, np.array([]))
         self.cost = cost
@@ -206,42 +202,48 @@ class _Model:
                     others = robots[robots != hh]
                     rows.add(np.concatenate([lay.y(others, j), [lay.e(j, hh)]]), 1.0, -np.inf,
                              1.0)
-        if flow:
-            # single-commodity flow: the flow leaving task j counts the route's tasks up to j,
-            # so it grows by one per task (no subtour can carry it) and stays <= L_t
-            for j in range(n_t):
-                others = tasks[tasks != j]
-                outs = np.concatenate([lay.x(j, others), np.atleast_1d(lay.e(j, robots)
-                                                                      if lay.closed else lay.e(j))])
-                ins = lay.x(others, j)
-                rows.add(np.concatenate([lay.f(outs), lay.f(ins)]),
-                         np.concatenate([np.ones(len(outs)), -np.ones(len(ins))]), 1.0, 1.0)
-            arcs = np.arange(lay.x0, lay.n_arcs)
-            jj = (arcs - lay.x0) // n_t
-            kk = (arcs - lay.x0) % n_t
-            limit = np.where(arcs < lay.e0, self.cap - 1.0, float(self.cap))
-            keep = (arcs >= lay.e0) | (jj != kk)
-            for a, lim in zip(arcs[keep], limit[keep], strict=True):
-                rows.add([lay.f(a), a], [1.0, -lim], -np.inf, 0.0)
-            if lift and self.cap > 1:
-                # lifted bounds on an arc j -> k: f >= 2 unless j is first (entered from a start),
-                # and f <= L - 2 unless k is last (its end arc is used)
-                ends = (lambda k: lay.e(k, robots)) if lay.closed else (lambda k: [lay.e(k)])
-                for j in range(n_t):
-                    for k in range(n_t):
-                        if j == k:
-                            continue
-                        a = int(lay.x(j, k))
-                        rows.add(np.concatenate([[lay.f(a), a], lay.y(robots, j)]),
-                                 np.concatenate([[1.0, -2.0], np.ones(n_a)]), 0.0, np.inf)
-                        rows.add(np.concatenate([[lay.f(a), a], ends(k)]),
-                                 np.concatenate([[1.0, -(self.cap - 2.0)], -np.ones(n_a if
-                                                 lay.closed else 1)]), -np.inf, 0.0)
         rows.flush(h)
         self.n_base_rows = h.getNumRow()
         self.cut_keys: set[bytes] = set()
         self.n_cuts = 0
         self.pending = _Rows()
+
+    def add_flow(self) -> int:
+        """Add single-commodity flow columns and rows on the arcs not fixed to 0; return arcs.
+
+        The flow leaving task ``j`` counts the route's tasks up to ``j``: it grows by one per
+        task, so no subtour can carry it, and it stays ``<= L_t``. With them the model is
+        complete for open routes (no integer point is infeasible). Fixed arcs get no rows.
+        """
+        h, lay, n_t, cap = self.h, self.lay, self.lay.n_t, self.cap
+        lp = h.getLp()
+        arc_upper = np.asarray(lp.col_upper_)[: lay.n_arcs]
+        arcs = np.arange(lay.x0, lay.n_arcs)
+        jj = np.where(arcs < lay.e0, (arcs - lay.x0) // n_t, (arcs - lay.e0) // (lay.n_a if
+                      lay.closed else 1))
+        kk = (arcs - lay.x0) % n_t
+        live = (arc_upper[arcs] > 0.5) & ((arcs >= lay.e0) | (jj != kk))
+        lay.flow = True
+        n_f = lay.n_arcs - lay.x0
+        upper = np.where(live, float(cap), 0.0)
+        none = np.array([], dtype=np.int32)
+        h.addCols(n_f, np.zeros(n_f), np.zeros(n_f), upper, 0, none, none, np.array([]))
+        rows = _Rows()
+        out_of = [list[int]() for _ in range(n_t)]
+        into = [list[int]() for _ in range(n_t)]
+        for a, j, k in zip(arcs[live], jj[live], kk[live], strict=True):
+            out_of[int(j)].append(int(a))
+            if a < lay.e0:
+                into[int(k)].append(int(a))
+        for j in range(n_t):
+            outs, ins = np.array(out_of[j], dtype=np.int64), np.array(into[j], dtype=np.int64)
+            rows.add(np.concatenate([lay.f(outs), lay.f(ins)]),
+                     np.concatenate([np.ones(len(outs)), -np.ones(len(ins))]), 1.0, 1.0)
+        for a in arcs[live]:
+            lim = cap - 1.0 if a < lay.e0 else float(cap)  # after j, k still needs a place
+            rows.add([lay.f(a), a], [1.0, -lim], -np.inf, 0.0)
+        rows.flush(h)
+        return int(live.sum())
 
     # ---- values and cuts -----------------------------------------------------------------
     def split(self, v: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
@@ -409,7 +411,7 @@ class _Model:
         return v
 
     def route_cost(self, routes: Sequence[Sequence[int]]) -> float:
-        return float(self.cost @ self.columns_of(routes))
+        return float(self.cost @ self.columns_of(routes)[: self.lay.n_arcs])
 
     # ---- solves ---------------------------------------------------------------------------
     def set_time(self, deadline: float) -> None:
@@ -522,14 +524,11 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     stage: dict[str, float] = {}
     flow_opt = opts.extra["flow"]
-    if flow_opt not in ("auto", "on", "off"):
-        raise InputError("option", f"flow is {flow_opt!r}; expected 'auto', 'on' or 'off'")
-    # measured (2 threads, shared machine): with the flow rows 50/8 is proven in 8-18 s against
-    # 20-60 s without, 70/9 in 53 s against a 0.1% gap at 60 s, 80/10 in 27 s against 24 s;
-    # at 100/10 their size slows HiGHS's root so that the pure cut loop reaches the better
-    # bound in 60 s (0.83% gap without, 1.3% with)
-    use_flow = flow_opt == "on" or (flow_opt == "auto" and instance.n_tasks <= _FLOW_MAX_TASKS)
-    model = _Model(instance, opts.threads, seed, use_flow, opts.extra["lift"])
+    if flow_opt not in ("late", "on", "off"):
+        raise InputError("option", f"flow is {flow_opt!r}; expected 'late', 'on' or 'off'")
+    model = _Model(instance, opts.threads, seed)
+    if flow_opt == "on":
+        model.add_flow()
     h = model.h
     stage["build"] = time.perf_counter() - t0
 
@@ -575,6 +574,9 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
 
     fixed = model.fix_by_reduced_cost(lp_bound, best_cost) if math.isfinite(best_cost) else 0
     info["fixed_by_reduced_cost"] = fixed
+    if flow_opt == "late":
+        info["flow_arcs"] = model.add_flow()
+    info["flow"] = flow_opt
     t1 = time.perf_counter()
     import highspy
 
@@ -716,12 +718,12 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
         - ``heuristic``: the starting incumbent; ``"nearest+ls"`` (default:
           :func:`~mrta_opt.constructive.nearest_routes` improved by a short relocate/2-opt
           search), ``"nearest"`` or ``"none"``.
-        - ``flow``: single-commodity flow rows, ``"on"``, ``"off"`` or ``"auto"`` (default: on
-          up to 80 tasks).
+        - ``flow``: single-commodity flow rows (which make the model complete for open
+          routes): ``"late"`` (default: added after reduced-cost fixing, on the arcs left),
+          ``"on"`` (on every arc, from the root LP on) or ``"off"`` (cuts only).
         - ``interrupt_infeasible``: stop a MIP round at the first integer solution that gives
           a new cut (default false: measured worse; HiGHS then redoes its root over and over).
         - ``root_rounds``: LP cut rounds at the root (default 200).
-        - ``lift``: lifted flow bounds (default false: measured no gain).
         - ``highs_options``: a mapping passed to HiGHS' ``setOptionValue``.
 
     Returns
