@@ -90,12 +90,14 @@ def main(argv: list[str] | None = None) -> None:
             print(f"  warm-start candidate {method}: {other.cost:.2f}")
             if other.cost is not None and warm.cost is not None and other.cost < warm.cost:
                 warm, source = other, method
-        t0 = time.perf_counter()
-        res = solve(inst, "milp", time_limit=tl, threads=a.threads, warm_start=warm.solution)
-        wall = time.perf_counter() - t0
         wc = warm.cost if warm.cost is not None else float("nan")
-        print(_row(f"case {case} ({inst.n_tasks}/{inst.n_robots})", res, wall)
-              + f"  {source} {wc:.2f}", flush=True)
+        for flow in ("late", "off"):  # the default, and the pure cut loop for comparison
+            t0 = time.perf_counter()
+            res = solve(inst, "milp", time_limit=tl, threads=a.threads, warm_start=warm.solution,
+                        flow=flow)
+            wall = time.perf_counter() - t0
+            print(_row(f"case {case} flow={flow}", res, wall) + f"  {source} {wc:.2f}",
+                  flush=True)
         print(f"  lower_bound() alone: {lp:.2f} in {lp_s:.2f}s; "
               f"gap of the warm start to it {100 * (wc - lp) / lp:.2f}%")
 
