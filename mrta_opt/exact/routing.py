@@ -14,7 +14,11 @@ rounded capacity cut of CVRP otherwise). Integer solutions satisfying all of the
 the feasible route sets, so the cuts are separated exactly at integer points (subtours, and
 windows of ``L_t + 1`` consecutive tasks of a too-long route) and heuristically at LP points
 (support components, greedy growth, and an exact max-flow for the fractional version; see
-:mod:`.separation`). Closed routes must also come back to their own start: a route leaving
+:mod:`.separation`). A second family, separated exactly by max-flow, strengthens the LP: a
+route entering ``S`` from a task has used one of its ``L_t`` visits already, so
+``L_t y(starts, S) + (L_t - 1) x(tasks outside, S) >= |S|`` (a multistar-like depot-weighted
+capacity cut). Framed capacity cuts are not implemented. Closed routes must also come back
+to their own start: a route leaving
 start ``i`` through tasks ``P`` and ending at start ``h != i`` is cut off by
 ``sum_{i' != h} y[i', P_1] + x(P) + w[P_k, h] <= |P|`` (added up front for ``|P| = 1``, lazily
 otherwise).
