@@ -65,6 +65,10 @@ class RunConfig:
         Seconds of guided local search for ``ortools``.
     ga_time_cap
         Seconds the non-clustering GA may take to reach the clustered GA's cost.
+    ga_restart_after
+        The non-clustering GA restarts its population after this many generations without
+        improvement (``None``: the plain GA of the paper, which stalls a few per cent above the
+        clustered cost from case 2 on and so never reaches it).
     n_jobs
         Workers inside methods that parallelise (clustered GA); results do not depend on it.
     hang_factor, hang_grace_s
@@ -78,6 +82,7 @@ class RunConfig:
     milp_time_limit: float = 20.0
     ortools_time_limit: float = 5.0
     ga_time_cap: float = 10.0
+    ga_restart_after: int | None = 300
     n_jobs: int = 1
     hang_factor: float = 3.0
     hang_grace_s: float = 60.0
@@ -275,6 +280,7 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
                 target = entries[(case, seed, "clustered-ga")]["row"].get("cost")
                 if target is not None:
                     extra["target"] = target
+                    extra["restart_after"] = cfg.ga_restart_after
             if method == "milp":
                 best = _best_routes(entries, case, seed)
                 if best is not None:

@@ -354,7 +354,10 @@ def write_report(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str,
         f"Cases {list(config.cases)}, seeds {list(config.seeds)}, methods "
         f"{', '.join(config.methods)}; MILP {config.milp_time_limit:g} s warm-started from the "
         f"best heuristic, OR-Tools {config.ortools_time_limit:g} s, non-clustering GA capped "
-        f"at {config.ga_time_cap:g} s.",
+        f"at {config.ga_time_cap:g} s"
+        + (f" and restarted after {config.ga_restart_after} generations without improvement "
+           "(beyond the paper: without restarts it stalls above the clustered cost)."
+           if config.ga_restart_after else " (the paper's GA, no restarts)."),
         "",
         "Gaps: `opt_gap` = (cost - best proven lower bound) / bound, the bound being the "
         "routing MILP's (HiGHS) for the same instance; `gap to best known` is against the "
