@@ -25,7 +25,7 @@ def _row(label: str, res: Result, wall: float) -> str:
     lb = f"{res.lower_bound:.2f}" if res.lower_bound is not None else "-"
     return (f"{label:<22} {res.status.value:<11} {cost:>10} {lb:>10} {gap:>8} {wall:>8.2f}s "
             f"nodes={res.info.get('nodes')} rounds={res.info.get('mip_rounds')} "
-            f"cuts={res.info.get('cuts')}")
+            f"cuts={res.info.get('cuts')} flow={res.info.get('flow')}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> None:
             if other.cost is not None and warm.cost is not None and other.cost < warm.cost:
                 warm, source = other, method
         wc = warm.cost if warm.cost is not None else float("nan")
-        for flow in ("late", "off"):  # the default, and the pure cut loop for comparison
+        for flow in ("auto", "late"):  # the default ("off" when warm-started), and the other
             t0 = time.perf_counter()
             res = solve(inst, "milp", time_limit=tl, threads=a.threads, warm_start=warm.solution,
                         flow=flow)

@@ -42,9 +42,9 @@ The loop
    at the first such solution is an option; measured slower, so off by default.) Before the
    MIP, single-commodity flow rows (the flow out of a task counts the route's tasks so far, at
    most ``L_t``) are added on the arcs that survived fixing: they make the model complete for
-   open routes, so one round suffices, and after fixing they are small. Measured: on every arc
-   from the start they halve the time to optimality at 50 tasks but slow HiGHS's root at 100;
-   without them the loop needs many restarts.
+   open routes, so one round suffices, and after fixing they are small. Up to 80 tasks they are
+   put on every arc from the root LP on instead, which measured faster there; with a warm start
+   beyond 80 tasks they are left out, which measured the best bounds (the ``flow`` option).
 3. Add those cuts and solve again, until HiGHS's optimum is itself feasible (proven optimal) or
    the time or node limit is hit. Every round's model is a relaxation, so every round's
    ``mip_dual_bound`` is a proven lower bound; the best is reported.
@@ -80,9 +80,10 @@ __all__ = ["lower_bound", "solve_milp"]
 _log = logging.getLogger(__name__)
 
 _INT_TOL = 1e-5
+_FLOW_MAX_TASKS = 80
 _VIOL_TOL = 1e-4
 _EXTRA = {"interrupt_infeasible": (bool, False), "root_rounds": (int, 200),
-          "heuristic": (str, "nearest+ls"), "flow": (str, "late"),
+          "heuristic": (str, "nearest+ls"), "flow": (str, "auto"),
           "highs_options": (dict, None)}
 
 
@@ -528,8 +529,19 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     stage: dict[str, float] = {}
     flow_opt = opts.extra["flow"]
-    if flow_opt not in ("late", "on", "off"):
-        raise InputError("option", f"flow is {flow_opt!r}; expected 'late', 'on' or 'off'")
+    if flow_opt not in ("auto", "late", "on", "off"):
+        raise InputError("option", f"flow is {flow_opt!r}; expected 'auto', 'late', 'on' or "
+                                   "'off'")
+    if flow_opt == "auto":
+        # measured (benchmarks/bench_exact.py, 2 threads, shared machine): flow rows on every
+        # arc prove 60/8-80/10 in 10-50 s ("late": 60/8 18 s, 70/9 only 0.67% at 60 s); beyond
+        # 80 tasks they slow HiGHS's root, and without a warm start the pure cut loop keeps a
+        # poor incumbent (100/10: "off" 15.5% gap, "late" 1.36%), while with a good warm start
+        # the cut loop's restarted roots give the best bound (case 3: "off" 0.71%, "late" 1.27%)
+        if instance.n_tasks <= _FLOW_MAX_TASKS:
+            flow_opt = "on"
+        else:
+            flow_opt = "off" if warm_start is not None else "late"
     model = _Model(instance, opts.threads, seed)
     if flow_opt == "on":
         model.add_flow()
@@ -723,8 +735,10 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
           :func:`~mrta_opt.constructive.nearest_routes` improved by a short relocate/2-opt
           search), ``"nearest"`` or ``"none"``.
         - ``flow``: single-commodity flow rows (which make the model complete for open
-          routes): ``"late"`` (default: added after reduced-cost fixing, on the arcs left),
-          ``"on"`` (on every arc, from the root LP on) or ``"off"`` (cuts only).
+          routes): ``"on"`` (on every arc, from the root LP on), ``"late"`` (added after
+          reduced-cost fixing, on the arcs left), ``"off"`` (cuts only), or ``"auto"``
+          (default, from measurements: ``"on"`` up to 80 tasks; beyond, ``"off"`` when
+          warm-started, else ``"late"``).
         - ``interrupt_infeasible``: stop a MIP round at the first integer solution that gives
           a new cut (default false: measured worse; HiGHS then redoes its root over and over).
         - ``root_rounds``: LP cut rounds at the root (default 200).
