@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import InputError
 from .instance import Instance
 from .result import Result
 from .solution import Solution
@@ -47,7 +48,16 @@ def nearest_routes(instance: Instance) -> list[list[int]]:
 
 def solve_nearest(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
                   n_jobs: int = 1, warm_start: Solution | None = None, **options: Any) -> Result:
-    """Method ``nearest``: :func:`nearest_routes`; deterministic, so ``seed`` is unused."""
+    """Method ``nearest``: :func:`nearest_routes`; deterministic, so ``seed`` is unused.
+
+    Raises
+    ------
+    InputError
+        On any option: the method has none, and a misspelt one must not pass unnoticed.
+    """
+    if options:
+        raise InputError("option", f"{sorted(options)} not understood by method nearest; "
+                                   "it takes no options")
     t0 = time.perf_counter()
     routes = nearest_routes(instance)
     return Result("nearest", Status.FEASIBLE, Solution(routes),

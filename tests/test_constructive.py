@@ -6,6 +6,7 @@ import pytest
 
 from mrta_opt import Instance, evaluate, solve, uniform
 from mrta_opt.constructive import nearest_routes
+from mrta_opt.errors import InputError
 
 
 def test_takes_the_globally_nearest_leg_first() -> None:
@@ -21,3 +22,11 @@ def test_respects_the_cap(cap: int | None) -> None:
     routes = nearest_routes(inst)
     assert all(len(r) <= inst.cap for r in routes)
     assert evaluate(inst, solve(inst, "nearest").solution).feasible  # type: ignore[arg-type]
+
+
+def test_rejects_unknown_options() -> None:
+    """An option nearest does not have is an InputError naming it, not silently ignored."""
+    inst = uniform(5, 2, seed=0)
+    with pytest.raises(InputError, match="bogus") as e:
+        solve(inst, "nearest", bogus=1)
+    assert e.value.field == "option"
