@@ -157,6 +157,20 @@ def test_atomic_write_keeps_the_old_file_on_failure(tmp_path: Path, monkeypatch)
     assert [f.name for f in tmp_path.iterdir()] == ["table.csv"]
 
 
+
+@pytest.mark.parametrize("where", ["folder", "under_a_file"])
+def test_unwritable_output_is_an_input_error(tmp_path: Path, where: str) -> None:
+    """Writing onto a folder, or below a plain file, is an InputError naming the output path,
+    and leaves no temporary file behind."""
+    (tmp_path / "f").write_text("x")
+    target = tmp_path / "d" if where == "folder" else tmp_path / "f" / "out.json"
+    (tmp_path / "d").mkdir()
+    with pytest.raises(InputError, match="cannot be written") as e:
+        atomic_write_text(target, "new\n")
+    assert e.value.field == "output" and str(target) in str(e.value)
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["d", "f"]
+    assert list((tmp_path / "d").iterdir()) == []
+
 TSP = """NAME : tiny4
 TYPE : TSP
 DIMENSION : 4
