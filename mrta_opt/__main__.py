@@ -153,8 +153,10 @@ def _evaluate(a: argparse.Namespace) -> int:
     else:
         print(f"feasible: {'yes' if ev.feasible else 'no'}" + (f" ({ev.reason})" if ev.reason
                                                                 else ""))
-        print(f"cost: {ev.cost:.6f}")
-        print(f"makespan: {ev.makespan:.6f}")
+        # repr: the shortest text that reads back as the same float, so the printed cost equals
+        # the file's to the last bit, on a 1e-6 box as on a 1e6 one
+        print(f"cost: {ev.cost!r}")
+        print(f"makespan: {ev.makespan!r}")
     return EXIT_OK if ev.feasible else EXIT_INFEASIBLE
 
 

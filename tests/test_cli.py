@@ -32,6 +32,19 @@ def test_generate_solve_evaluate_end_to_end(tmp_path: Path, inst_file: Path, cap
     assert ev["feasible"] and ev["cost"] == pytest.approx(data["cost"])
 
 
+def test_evaluate_prints_the_file_cost_exactly(tmp_path: Path, capsys) -> None:
+    """On a micro-scale instance the printed cost and makespan read back as the file's floats."""
+    inst = tmp_path / "i.json"
+    inst.write_text(json.dumps({"robots": [[1e-6, -1e-6], [-1e-6, 1e-6]],
+                                "tasks": [[1e-6, 1e-6], [0, 0], [-1e-6, -1e-6], [5e-7, 5e-7]]}))
+    sol = tmp_path / "s.json"
+    assert main(["solve", str(inst), "--method", "nearest", "-o", str(sol)]) == 0
+    data = json.loads(sol.read_text())
+    capsys.readouterr()
+    assert main(["evaluate", str(inst), str(sol)]) == 0
+    lines = dict(line.split(": ", 1) for line in capsys.readouterr().out.splitlines())
+    assert float(lines["cost"]) == data["cost"] and float(lines["makespan"]) == data["makespan"]
+
 def test_generate_cap_options(tmp_path: Path) -> None:
     """--max-tasks-per-robot takes a number or 'none'."""
     p = tmp_path / "i.json"
