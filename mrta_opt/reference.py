@@ -27,6 +27,19 @@ __all__ = ["DEFAULT_TIME_LIMIT", "solve_ortools"]
 DEFAULT_TIME_LIMIT = 10.0
 #: Distances are multiplied by this before rounding to int64 (sub-millimetre on a 500 box).
 SCALE = 1000.0
+#: The longest arc gets at least this many integer steps, whatever the coordinates' scale.
+MIN_STEPS = 1e5
+#: Upper bound on (nodes + 1) * longest scaled arc: any route sum stays far inside int64.
+MAX_TOTAL = 2.0**52
+
+
+def _scale_for(d_max: float, n: int) -> float:
+    # a fixed SCALE rounds every arc of a micro-scale instance to 0 (OR-Tools then searches a
+    # flat landscape) and overflows int64 on a huge one; SCALE stays where it is fine-grained
+    # and safe, so results on the usual boxes do not change
+    if d_max <= 0:
+        return SCALE
+    return min(max(SCALE, MIN_STEPS / d_max), MAX_TOTAL / ((n + 1) * d_max))
 
 
 def _scaled_matrix(instance: Instance) -> tuple[list[list[int]], list[int], list[int]]:
@@ -39,7 +52,7 @@ def _scaled_matrix(instance: Instance) -> tuple[list[list[int]], list[int], list
         d[:n_t, n_t:n_t + n_a] = instance.robot_task.T
     # open routes: every arc into the dummy end (last node) costs 0, so it stays zero
     # a robot start is never entered from another node except as its own route end
-    scaled = np.rint(d * SCALE)
+    scaled = np.rint(d * _scale_for(float(d.max(initial=0.0)), n))
     if scaled.max(initial=0.0) * (n + 1) >= 2.0**62:
         raise InputError("tasks", "coordinates are too large for OR-Tools' integer costs")
     starts = list(range(n_t, n_t + n_a))
