@@ -100,3 +100,13 @@ def test_calibrate_command_rejects_bad_counts(tmp_path, capsys):
     assert main(["--task-counts", "a,b", "-o", str(out)]) == 2
     assert not out.exists()
     assert "task-counts" in capsys.readouterr().err
+
+
+def test_calibrate_unknown_argument_is_one_line_exit_2(tmp_path, capsys) -> None:
+    """An unknown flag to calibrate-ga: exit 2 and one stderr line naming it, nothing written."""
+    from mrta_opt.__main__ import main as cli
+
+    out = tmp_path / "rule.json"
+    assert cli(["calibrate-ga", "--bogus", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--bogus" in err[0] and not out.exists()

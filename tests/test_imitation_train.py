@@ -43,6 +43,13 @@ def test_bad_arguments_exit_2(tmp_path, capsys) -> None:
     assert not out.exists()
 
 
+def test_unknown_argument_is_one_line_exit_2(tmp_path, capsys) -> None:
+    """An unknown flag through the CLI: exit 2 and one stderr line naming it, no usage dump."""
+    assert cli(["train-mmp", "--bogus", "-o", str(tmp_path / "w.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--bogus" in err[0]
+
+
 @pytest.mark.parametrize(
     ("content", "field"),
     [

@@ -12,7 +12,6 @@ coefficients, with the data they were fitted on, to ``models/ga_termination.json
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -336,9 +335,10 @@ def calibrate(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m mrta_opt calibrate-ga``: fit the GA's stopping polynomial and write it."""
-    p = argparse.ArgumentParser(prog="python -m mrta_opt calibrate-ga",
-                                description=calibrate.__doc__.splitlines()[0] if calibrate.__doc__
-                                else None)
+    from ..__main__ import _Parser  # the CLI's one-line error form (exit 2, no usage dump)
+
+    p = _Parser(prog="python -m mrta_opt calibrate-ga",
+                description=calibrate.__doc__.splitlines()[0] if calibrate.__doc__ else None)
     p.add_argument("--task-counts", default="4,6,8,10,12,15,20,25,30",
                    help="comma-separated task counts")
     p.add_argument("--seeds", type=int, default=20, help="seeds 0..N-1 per task count")
@@ -347,7 +347,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--quantile", type=float, default=0.9)
     p.add_argument("--margin", type=float, default=1.5)
     p.add_argument("-o", "--output", default=str(DEFAULT_MODEL))
-    args = p.parse_args(list(argv) if argv is not None else None)
+    try:
+        args = p.parse_args(list(argv) if argv is not None else None)
+    except SystemExit as e:  # argparse's own exit (2 on errors, 0 on --help), as train-mmp does
+        return int(e.code) if isinstance(e.code, int) else 2
     try:
         counts = [int(x) for x in args.task_counts.split(",") if x.strip()]
     except ValueError:

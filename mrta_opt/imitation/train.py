@@ -100,8 +100,10 @@ def train(config: TrainConfig | None = None) -> tuple[MaxMarginPlanner, LearnedW
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m mrta_opt train-mmp",
-                                description=__doc__.splitlines()[0] if __doc__ else None)
+    from ..__main__ import _Parser  # the CLI's one-line error form (exit 2, no usage dump)
+
+    p = _Parser(prog="python -m mrta_opt train-mmp",
+                description=__doc__.splitlines()[0] if __doc__ else None)
     d = TrainConfig()
     p.add_argument("--n-demos", type=int, default=d.n_demos, help="training instances")
     p.add_argument("--tasks", type=int, default=d.n_tasks, help="buildings per instance")
