@@ -20,6 +20,8 @@ from .errors import InfeasibleInstanceError, InputError
 
 __all__ = ["Instance", "as_points", "default_cap"]
 
+_FLOAT_MAX = float(np.finfo(np.float64).max)  # a Python float: int > float is exact
+
 
 def as_points(value: Any, field_name: str) -> NDArray[np.float64]:
     """Validate ``value`` as an ``(n, 2)`` array of finite coordinates and return a read-only copy.
@@ -42,6 +44,10 @@ def as_points(value: Any, field_name: str) -> NDArray[np.float64]:
                 # bool is an int subclass; a coordinate of true is a mistake, not 1.0
                 if isinstance(c, bool) or not isinstance(c, int | float | np.number):
                     raise InputError(field_name, f"row {k} has a non-numeric coordinate {c!r:.40}")
+                if isinstance(c, int) and abs(c) > _FLOAT_MAX:
+                    # JSON ints are unbounded; numpy would raise a bare OverflowError
+                    raise InputError(field_name, f"row {k} has a {len(str(abs(c)))}-digit "
+                                                 "coordinate, too large for float64")
         raw = np.asarray(value, dtype=np.float64) if value else np.zeros((0, 2))
     if raw.dtype.kind not in "iuf":
         raise InputError(field_name, f"has dtype {raw.dtype}; expected numbers")

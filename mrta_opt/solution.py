@@ -10,6 +10,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from .errors import InputError
 from .instance import Instance
 
@@ -41,8 +43,12 @@ class Solution:
                     ) from None
             out = []
             for t in route:
-                if isinstance(t, bool) or not float(t).is_integer():
-                    raise InputError("routes", f"route {i} has a non-integer task {t!r}")
+                # ints are taken as they are (float() of a 400-digit int overflows); a float
+                # must be integral; strings, None, lists and bools are not task indices
+                whole = isinstance(t, int | np.integer) or (
+                    isinstance(t, float | np.floating) and float(t).is_integer())
+                if isinstance(t, bool | np.bool_) or not whole:
+                    raise InputError("routes", f"route {i} has a non-integer task {t!r:.40}")
                 out.append(int(t))
             clean.append(tuple(out))
         object.__setattr__(self, "routes", tuple(clean))

@@ -50,6 +50,8 @@ def test_input_is_copied() -> None:
         ({"robots": [[float("inf"), 0.0]]}, "robots", "non-finite"),
         ({"tasks": [["a", 1.0]]}, "tasks", "non-numeric"),
         ({"tasks": [[True, 1.0]]}, "tasks", "non-numeric"),
+        ({"tasks": [[1.0, 10**400]]}, "tasks", "401-digit"),
+        ({"robots": [[-(10**309), 0]]}, "robots", "too large for float64"),
         ({"tasks": "oops"}, "tasks", "expected a list"),
         ({"max_tasks_per_robot": 0}, "max_tasks_per_robot", "is 0"),
         ({"max_tasks_per_robot": -2}, "max_tasks_per_robot", "is -2"),

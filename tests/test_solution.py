@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mrta_opt import Instance, Solution, evaluate
+from mrta_opt import InputError, Instance, Solution, evaluate
 
 
 def test_open_route_cost_by_hand(line: Instance) -> None:
@@ -57,6 +57,19 @@ def test_infeasible_solutions_say_why(line: Instance, routes: list, fragment: st
     assert not ev.feasible
     assert fragment in ev.reason
 
+
+@pytest.mark.parametrize("bad", ["1", None, [0], True, 1.5, float("nan"), float("inf")])
+def test_non_integer_task_indices_are_input_errors(bad: object) -> None:
+    """A string, None, list, bool, fraction or non-finite index is an InputError naming it."""
+    with pytest.raises(InputError, match="non-integer task"):
+        Solution([[0, bad]])  # type: ignore[list-item]
+
+
+def test_huge_integer_index_is_unknown_not_a_crash(line: Instance) -> None:
+    """A 400-digit index is kept as an int (no OverflowError) and reported as unknown."""
+    ev = evaluate(line, Solution([[0, 10**400]]))
+    assert not ev.feasible and "unknown task" in ev.reason
+    assert Solution([[2.0, np.int64(1)]]).routes == ((2, 1),)  # type: ignore[list-item]
 
 def test_task_in_two_routes() -> None:
     """A task in two robots' routes is infeasible."""
