@@ -99,6 +99,10 @@ class RunConfig:
         for m in self.methods:
             if m not in have:
                 raise InputError("methods", f"has {m!r}; available: {sorted(have)}")
+        nj = self.n_jobs
+        if isinstance(nj, bool) or not isinstance(nj, int) or nj == 0 or nj < -1:
+            # checked here, not per unit: otherwise every unit becomes a failure row
+            raise InputError("n_jobs", f"is {nj!r}; expected a whole number >= 1, or -1 for all")
         for name in ("milp_time_limit", "ortools_time_limit", "ga_time_cap"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -362,7 +366,10 @@ def _frame(entries: dict[tuple[int, int, str], dict[str, Any]],
             df[col] = float("nan")
     df["cost"] = pd.to_numeric(df["cost"], errors="coerce")
     df["lower_bound"] = pd.to_numeric(df["lower_bound"], errors="coerce")
-    routing = df["scenario"].fillna("uniform") != "fire" if "scenario" in df else True
+    # a Series either way: with only failure rows there is no "scenario" column, and a bare
+    # True would index a column named True
+    routing = (df["scenario"].fillna("uniform") != "fire" if "scenario" in df
+               else pd.Series(True, index=df.index))
     grp = df[routing].groupby(["case", "seed"])
     best_bound = grp["lower_bound"].max().rename("best_bound")
     best_known = grp["cost"].min().rename("best_known")

@@ -63,6 +63,18 @@ def test_a_crashing_method_becomes_a_failure_row(tmp_path: Path) -> None:
     assert df[df["method"] == "nearest"].iloc[0]["status"] == "feasible"
 
 
+def test_a_run_where_every_unit_fails_still_gives_a_table(tmp_path: Path) -> None:
+    """Only failure rows (no 'scenario' column at all): the table and report are still built."""
+
+    def boom(instance, **_):  # type: ignore[no-untyped-def]
+        raise RuntimeError("solver exploded")
+
+    register("boom-only-test", boom)
+    cfg = RunConfig(cases=(1,), seeds=(0,), methods=("boom-only-test",))
+    df = run(cfg, out=tmp_path, progress=False)
+    assert list(df["status"]) == ["error"] and df["best_known"].isna().all()
+    assert (tmp_path / "runs.csv").exists()
+
 def test_a_hanging_method_is_killed(tmp_path: Path) -> None:
     """A method that does not return within its budget is killed and recorded as hung."""
 
@@ -100,4 +112,6 @@ def test_bad_arguments_exit_2(tmp_path: Path, capsys) -> None:
     assert "cases: has 7" in capsys.readouterr().err
     assert main(["--methods", "nearest,magic", "--out", str(tmp_path / "x")]) == 2
     assert "methods: has 'magic'" in capsys.readouterr().err
+    assert main(["--n-jobs", "0", "--out", str(tmp_path / "x")]) == 2
+    assert "n_jobs: is 0" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
