@@ -54,7 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=_positive_int, default=0)
     g.add_argument("--box", type=float, default=500.0, help="coordinates in [0, BOX]^2")
     g.add_argument("--max-tasks-per-robot", type=str, default="default",
-                   help="L_t: a number, 'none' for no cap, or 'default' = ceil(1.5 N_t / N_a)")
+                   help="L_t: a number, 'none' for no cap, or 'default' = ceil(1.5 N_t / N_a) "
+                        "(fire scenario: no cap, as in the paper)")
     g.add_argument("--return-to-start", action="store_true", help="closed routes")
     g.add_argument("--scenario", choices=("uniform", "fire"), default="uniform",
                    help="fire: buildings with size and health in a 100 x 100 arena (paper, sec. 7)")
