@@ -21,6 +21,8 @@ __all__ = ["assign_robots", "robot_cluster_costs"]
 _SCALE = 1e6
 #: OR-Tools' own guard: max |cost| * (n + 1) must stay below this.
 _LIMIT = 2**62
+#: The largest cost gets at least this many integer steps, whatever the coordinates' scale.
+_MIN_STEPS = 1e8
 
 
 def robot_cluster_costs(
@@ -115,7 +117,9 @@ def assign_robots(cost: ArrayLike) -> NDArray[np.int64]:
         return np.full(n, -1, dtype=np.int64)
     size = max(n, m)
     top = float(np.abs(c).max())
-    scale = _SCALE
+    # micro-scale costs (a 1e-6 box) would round to a handful of integers and lose the
+    # optimum; a finer scale there leaves the usual boxes (top >= 100) exactly as before
+    scale = max(_SCALE, _MIN_STEPS / top) if top > 0 else _SCALE
     if top * scale * (size + 1) >= _LIMIT:
         # large costs: shrink the scale rather than overflow; the rounding stays relative 1e-12
         scale = (_LIMIT // 4) / (top * (size + 1))

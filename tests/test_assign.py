@@ -36,6 +36,15 @@ def test_small_fractional_costs_not_truncated():
     assert _matched_cost(cost, mate) == pytest.approx(1.6)
 
 
+
+@pytest.mark.parametrize("seed", range(5))
+def test_micro_scale_costs_keep_the_optimum(seed):
+    """Costs of a 1e-6 box are not rounded to a few integers: the matching is scipy's optimum."""
+    cost = np.random.default_rng(seed).uniform(0, 1e-6, size=(6, 6))
+    mate = assign_robots(cost)
+    r, c = linear_sum_assignment(cost)
+    assert _matched_cost(cost, mate) == pytest.approx(cost[r, c].sum(), rel=1e-6)
+
 def test_more_robots_than_clusters_leaves_some_without():
     """n > m: robots matched to padding get -1."""
     mate = assign_robots(np.array([[1.0], [0.1], [3.0]]))
