@@ -59,9 +59,8 @@ def as_points(value: Any, field_name: str) -> NDArray[np.float64]:
     bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
     if bad.size:
         k = int(bad[0])
-        raise InputError(
-            field_name, f"row {k} has a non-finite coordinate ({arr[k, 0]!r}, {arr[k, 1]!r})"
-        )
+        x, y = float(arr[k, 0]), float(arr[k, 1])  # plain floats: "nan", not "np.float64(nan)"
+        raise InputError(field_name, f"row {k} has a non-finite coordinate ({x!r}, {y!r})")
     arr.setflags(write=False)
     return arr
 

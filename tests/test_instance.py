@@ -47,7 +47,7 @@ def test_input_is_copied() -> None:
         ({"tasks": [[1, 2], [3]]}, "tasks", "row 1"),
         ({"tasks": np.zeros((3, 3))}, "tasks", "shape (3, 3)"),
         ({"tasks": [[1.0, float("nan")]]}, "tasks", "non-finite"),
-        ({"robots": [[float("inf"), 0.0]]}, "robots", "non-finite"),
+        ({"robots": [[float("inf"), 0.0]]}, "robots", "non-finite coordinate (inf, 0.0)"),
         ({"tasks": [["a", 1.0]]}, "tasks", "non-numeric"),
         ({"tasks": [[True, 1.0]]}, "tasks", "non-numeric"),
         ({"tasks": [[1.0, 10**400]]}, "tasks", "401-digit"),
