@@ -7,7 +7,7 @@ import pytest
 from _brute import held_karp_path
 
 from mrta_opt import InputError
-from mrta_opt.ga.clustered import GAParams, local_distances, solve_route
+from mrta_opt.ga.clustered import GAParams, _survivors, local_distances, solve_route
 from mrta_opt.ga.termination import MaxIterations, NoImprovement
 
 
@@ -136,3 +136,13 @@ def test_ten_task_cluster_optimum_rate_quick():
 def test_ten_task_cluster_optimum_rate_100():
     """Issue 4's target: the exact optimum in >= 99% of 100 seeded 10-task runs."""
     assert _optimum_rate(100) >= 0.99
+
+
+@pytest.mark.parametrize("scale", [1e-9, 1e6])
+def test_survivor_choice_does_not_depend_on_units(scale: float) -> None:
+    """The one-per-distinct-cost survivor rule keeps the same tours when every cost is scaled:
+    no absolute tolerance merges the distinct costs of a micro-scale instance."""
+    fit = np.random.default_rng(3).uniform(1.0, 1.05, 40)
+    fit[5] = fit[7]  # one true duplicate
+    keep = _survivors(fit, 20)
+    assert np.array_equal(_survivors(fit * scale, 20), keep)

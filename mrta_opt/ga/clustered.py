@@ -223,7 +223,9 @@ def _survivors(allfit: NDArray[np.float64], npop: int) -> NDArray[np.int64]:
     prev = -np.inf
     for idx in order:
         f = allfit[idx]
-        if f - prev > 1e-9 * (1.0 + abs(f)):
+        # relative only: an absolute floor would merge every tour of a micro-scale instance
+        # (costs ~1e-6) into one "distinct" cost and change the search with the units
+        if f - prev > 1e-9 * abs(f):
             if nk < npop:
                 keep[nk] = idx
                 nk += 1
