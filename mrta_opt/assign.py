@@ -120,9 +120,11 @@ def assign_robots(cost: ArrayLike) -> NDArray[np.int64]:
     # micro-scale costs (a 1e-6 box) would round to a handful of integers and lose the
     # optimum; a finer scale there leaves the usual boxes (top >= 100) exactly as before
     scale = max(_SCALE, _MIN_STEPS / top) if top > 0 else _SCALE
-    if top * scale * (size + 1) >= _LIMIT:
-        # large costs: shrink the scale rather than overflow; the rounding stays relative 1e-12
-        scale = (_LIMIT // 4) / (top * (size + 1))
+    if top * scale * (size + 1) ** 2 >= _LIMIT // 4:
+        # large costs: shrink the scale rather than overflow. OR-Tools' price bound grows with
+        # max cost * (n + 1)**2, not (n + 1): with only (n + 1) it said POSSIBLE_OVERFLOW on a
+        # 1e10 box (measured: 2**55 * 11**2 fails, 2**54 * 11**2 passes)
+        scale = (_LIMIT // 4) / (top * (size + 1) ** 2)
     sq = np.zeros((size, size), dtype=np.int64)
     sq[:n, :m] = np.rint(c * scale).astype(np.int64)
     if int(np.abs(sq).max()) * (size + 1) >= _LIMIT:

@@ -45,6 +45,16 @@ def test_micro_scale_costs_keep_the_optimum(seed):
     r, c = linear_sum_assignment(cost)
     assert _matched_cost(cost, mate) == pytest.approx(cost[r, c].sum(), rel=1e-6)
 
+
+@pytest.mark.parametrize("n", [2, 10, 50])
+def test_huge_costs_do_not_hit_possible_overflow(n):
+    """Costs of a 1e10-1e14 box: the matching still solves (no POSSIBLE_OVERFLOW) and is
+    scipy's optimum."""
+    cost = np.random.default_rng(n).uniform(0, 1, size=(n, n)) * 1.4e13
+    mate = assign_robots(cost)
+    r, c = linear_sum_assignment(cost)
+    assert _matched_cost(cost, mate) == pytest.approx(cost[r, c].sum(), rel=1e-9)
+
 def test_more_robots_than_clusters_leaves_some_without():
     """n > m: robots matched to padding get -1."""
     mate = assign_robots(np.array([[1.0], [0.1], [3.0]]))
