@@ -12,7 +12,7 @@ import importlib
 import importlib.util
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -107,7 +107,7 @@ def solve(
     seed: int = 0,
     time_limit: float | None = None,
     n_jobs: int = 1,
-    warm_start: Solution | None = None,
+    warm_start: Solution | Sequence[Sequence[int]] | None = None,
     **options: Any,
 ) -> Result:
     """Solve ``instance`` with a registered method and check the answer independently.
@@ -125,7 +125,8 @@ def solve(
     n_jobs
         Parallel workers where the method has any; results do not depend on it.
     warm_start
-        A starting solution, for methods that take one.
+        A starting solution (a :class:`Solution` or plain lists of routes), for methods that
+        take one.
     **options
         Method-specific options.
 
@@ -136,9 +137,11 @@ def solve(
     """
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError("seed", f"is {seed!r}; expected a whole number >= 0")
-    if time_limit is not None and not (
+    if not isinstance(instance, Instance):
+        raise InputError("instance", f"is a {type(instance).__name__}; expected an Instance")
+    if time_limit is not None and (isinstance(time_limit, bool) or not (
         isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0
-    ):
+    )):
         raise InputError("time_limit", f"is {time_limit!r}; expected a positive number of seconds")
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs == 0 or n_jobs < -1:
         raise InputError("n_jobs", f"is {n_jobs!r}; expected a whole number >= 1, or -1 for all")
@@ -149,6 +152,8 @@ def solve(
         return check_result(instance, Result(method, Status.OPTIMAL, empty, lower_bound=0.0,
                                              seed=seed))
     if warm_start is not None:
+        if not isinstance(warm_start, Solution):
+            warm_start = Solution(warm_start)  # plain lists of routes; InputError if malformed
         ev = evaluate(instance, warm_start)
         if not ev.feasible:
             raise InputError("warm_start", f"is infeasible: {ev.reason}")

@@ -58,7 +58,9 @@ def test_status_without_solution_is_caught(tiny: Instance) -> None:
 @pytest.mark.parametrize(("kwargs", "field"), [({"seed": -1}, "seed"),
                                                ({"time_limit": 0}, "time_limit"),
                                                ({"time_limit": float("nan")}, "time_limit"),
-                                               ({"n_jobs": 0}, "n_jobs")])
+                                               ({"time_limit": True}, "time_limit"),
+                                               ({"n_jobs": 0}, "n_jobs"),
+                                               ({"warm_start": [[0, "a"]]}, "routes")])
 def test_bad_common_arguments(tiny: Instance, kwargs: dict, field: str) -> None:
     """Seed, time limit and worker count are validated before any method runs."""
     with pytest.raises(InputError) as info:
@@ -70,3 +72,15 @@ def test_infeasible_warm_start_is_rejected(tiny: Instance) -> None:
     """A warm start must itself be feasible."""
     with pytest.raises(InputError, match="warm_start"):
         solve(tiny, "nearest", warm_start=Solution([[0], []]))
+
+
+def test_warm_start_as_plain_lists_and_non_instance(tiny: Instance, case1: Instance) -> None:
+    """A warm start given as lists of routes works like a Solution; a non-Instance is an
+    InputError naming 'instance', not an AttributeError."""
+    start = solve(case1, "nearest").solution
+    assert start is not None
+    res = solve(case1, "clustered-ls", warm_start=start.to_lists())
+    assert res.checked and res.cost is not None
+    with pytest.raises(InputError) as info:
+        solve("inst.json", "nearest")  # type: ignore[arg-type]
+    assert info.value.field == "instance"
