@@ -29,6 +29,7 @@ budget, so the result depends only on the seed; a deadline can cut it short.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -734,11 +735,12 @@ def improve_routes(
     p = params if params is not None else LSParams()
     n_t, n_a, cap = instance.n_tasks, instance.n_robots, instance.cap
     st = RouteState.from_routes(routes, cap)
-    d = node_matrix(instance)
+    d, unit = _in_search_units(node_matrix(instance))
     start = float(_cost(d, st.rt, st.rl, n_t, n_a))
     if n_t < 2:
-        return st.to_routes(), {"start_cost": start, "descent_cost": start,
-                                "final_cost": start, "iterations": 0, "trace": [(0, start)]}
+        c = start * unit
+        return st.to_routes(), {"start_cost": c, "descent_cost": c,
+                                "final_cost": c, "iterations": 0, "trace": [(0, c)]}
     neigh = neighbour_lists(instance, p.n_neighbours, p.n_start_neighbours)
     near = neighbour_lists(instance, max(p.ruin_max, 1), 0)
     best_rt = st.rt.copy()
@@ -761,6 +763,18 @@ def improve_routes(
         done += step
         trace.append((done, float(state[2])))
     best = RouteState(best_rt, best_rl)
-    return best.to_routes(), {"start_cost": start, "descent_cost": descent,
-                              "final_cost": float(state[2]), "iterations": done,
-                              "trace": trace}
+    return best.to_routes(), {"start_cost": start * unit, "descent_cost": descent * unit,
+                              "final_cost": float(state[2]) * unit, "iterations": done,
+                              "trace": [(k, c * unit) for k, c in trace]}
+
+
+def _in_search_units(d: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    """``d / unit`` and ``unit``: a power of two that lifts a micro-scale matrix (longest arc
+    below 1) to a longest arc in [512, 1024), so the absolute ``_EPS`` of the compiled moves is
+    as small, relative to the arcs, as on the usual boxes. Powers of two scale exactly, so every
+    comparison of sums is the same as in the original units; other matrices are untouched."""
+    top = float(d.max(initial=0.0))
+    if not 0.0 < top < 1.0:
+        return d, 1.0
+    unit = 2.0 ** (math.floor(math.log2(top)) - 9)
+    return d / unit, unit

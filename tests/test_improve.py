@@ -88,6 +88,21 @@ def test_improve_routes_never_worse_than_start(case1: Instance) -> None:
     assert info["descent_cost"] <= info["start_cost"] + 1e-9
 
 
+
+def test_micro_scale_copy_gets_the_same_search() -> None:
+    """A copy shrunk by an exact power of two (a box of about 1e-8) gets the same routes and
+    the same costs in its own units: the moves' improvement tolerance is not absolute."""
+    inst = uniform(100, 10, seed=1)
+    f = 2.0**-36
+    tiny = Instance(inst.robots * f, inst.tasks * f, inst.max_tasks_per_robot)
+    start = nearest_routes(inst)
+    assert nearest_routes(tiny) == start
+    a, ia = improve_routes(inst, start, np.random.default_rng(0), LSParams(ils_iterations=100))
+    b, ib = improve_routes(tiny, start, np.random.default_rng(0), LSParams(ils_iterations=100))
+    assert a == b
+    assert ib["final_cost"] == pytest.approx(ia["final_cost"] * f, rel=1e-12)
+    assert ib["final_cost"] == pytest.approx(evaluate(tiny, Solution(b)).cost, rel=1e-12)
+
 @pytest.mark.parametrize("move", MOVES)
 def test_each_move_alone_keeps_routes_feasible(move: str) -> None:
     """Every move family on its own leaves a feasible route set within the cap, open or closed."""
