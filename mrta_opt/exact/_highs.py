@@ -11,14 +11,46 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from typing import Any
 
 from ..errors import InputError
 
-__all__ = ["MipOptions", "parse_options", "threads_for"]
+__all__ = ["MipOptions", "new_highs", "no_banner", "parse_options", "threads_for"]
 
 _SCHEDULER_THREADS: int | None = None
+
+
+@contextmanager
+def no_banner() -> Iterator[None]:
+    """Point the process's stdout file descriptor at /dev/null for the block.
+
+    highspy 1.16 prints its banner ("Running HiGHS ...") from C++ inside the ``Highs``
+    constructor, before any option can be set (HiGHS issues #1702, #2749); cvxpy constructs one
+    inside ``solve``. Wrapping only those calls keeps a CLI's or harness's stdout clean.
+    """
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def new_highs() -> Any:
+    """A fresh, silent :class:`highspy.Highs`, built without printing the banner."""
+    import highspy
+
+    with no_banner():
+        h = highspy.Highs()
+    h.silent()
+    return h
 
 
 def threads_for(requested: int) -> int:

@@ -25,7 +25,7 @@ from ..instance import Instance
 from ..result import Result
 from ..solution import Solution
 from ..status import Status, from_highs
-from ._highs import parse_options, threads_for
+from ._highs import no_banner, parse_options, threads_for
 
 __all__ = ["nearest_neighbour_order", "solve_assignment"]
 
@@ -98,7 +98,8 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
         highs_options["write_model_file"] = opts.write_model
         highs_options["write_model_to_file"] = True
     t1 = time.perf_counter()
-    prob.solve(solver=cp.HIGHS, **highs_options)
+    with no_banner():
+        prob.solve(solver=cp.HIGHS, **highs_options)
     solve_s = time.perf_counter() - t1
     # cvxpy's HiGHS interface puts the HighsInfo object here (typed as a dict in cvxpy)
     stats: Any = prob.solver_stats.extra_stats if prob.solver_stats is not None else None

@@ -73,7 +73,7 @@ from ..result import Result
 from ..solution import Solution, evaluate
 from ..status import Status
 from . import separation as sep
-from ._highs import MipOptions, parse_options, threads_for
+from ._highs import MipOptions, new_highs, parse_options, threads_for
 
 __all__ = ["lower_bound", "solve_milp"]
 
@@ -165,14 +165,11 @@ class _Model:
     """The routing MILP in a fresh :class:`highspy.Highs`, and its cut bookkeeping."""
 
     def __init__(self, instance: Instance, threads: int, seed: int) -> None:
-        import highspy
-
         self.inst = instance
         self.cap = instance.cap
         n_a, n_t = instance.n_robots, instance.n_tasks
         self.lay = lay = _Layout(n_a, n_t, instance.return_to_start)
-        self.h = h = highspy.Highs()
-        h.silent()
+        self.h = h = new_highs()
         h.setOptionValue("threads", threads_for(threads))
         h.setOptionValue("random_seed", int(seed) % 2147483647)
         cost = np.zeros(lay.n_cols)
