@@ -277,7 +277,7 @@ def test_threads_can_change_between_solves() -> None:
     b = solve(inst, "milp", threads=2)
     c = solve(inst, "assignment", threads=1)
     assert a.cost == pytest.approx(b.cost, rel=1e-9)
-    assert c.status is Status.OPTIMAL
+    assert c.info["assignment_status"] == "optimal"
 
 
 def test_lower_bound_is_below_optimum(case1: Instance) -> None:
@@ -295,10 +295,12 @@ def test_lower_bound_is_below_optimum(case1: Instance) -> None:
 @pytest.mark.parametrize(("n_t", "n_a", "seed", "cap_rule", "closed"), _tiny_cases()[:15])
 def test_assignment_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: str,
                                         closed: bool) -> None:
-    """The assignment objective is the exhaustive minimum of eqs. 3-5; it claims no bound."""
+    """The assignment objective is the exhaustive minimum of eqs. 3-5; it claims no bound, and
+    its routes are only 'feasible' for the routing problem whose cost the file reports."""
     inst = _make(n_t, n_a, seed, cap_rule, closed)
     res = solve(inst, "assignment")
-    assert res.status is Status.OPTIMAL
+    assert res.status is Status.FEASIBLE
+    assert res.info["assignment_status"] == "optimal"
     assert res.lower_bound is None
     assert res.info["assignment_objective"] == pytest.approx(brute_force_assignment(inst),
                                                              rel=1e-9, abs=1e-9)
@@ -344,3 +346,30 @@ def test_paper_case2_builds_and_bounds() -> None:
     near = solve(inst, "nearest")
     assert near.cost is not None
     assert 0.0 < lb < near.cost
+
+
+@pytest.mark.parametrize("box", [1e-6, 1e9])
+def test_scale_does_not_change_the_answer(box: float) -> None:
+    """On a micro- or macro-scale box the proven optimum is the same route set, scaled: no
+    absolute tolerance turns a 20% gap into 'optimal' (regression: 1e-6 box)."""
+    for seed in range(3):
+        ref = solve(uniform(10, 2, seed=seed, max_tasks_per_robot=6), "milp")
+        res = solve(uniform(10, 2, seed=seed, box=box, max_tasks_per_robot=6), "milp")
+        assert res.status is Status.OPTIMAL and ref.status is Status.OPTIMAL
+        assert res.cost is not None and ref.cost is not None and res.lower_bound is not None
+        assert res.cost / box == pytest.approx(ref.cost / 500.0, rel=1e-6)
+        assert res.lower_bound <= res.cost * (1 + 1e-12)  # equal up to the last bit
+        a = solve(uniform(10, 2, seed=seed, box=box, max_tasks_per_robot=6), "assignment")
+        a_ref = solve(uniform(10, 2, seed=seed, max_tasks_per_robot=6), "assignment")
+        assert a.info["assignment_objective"] / box == pytest.approx(
+            a_ref.info["assignment_objective"] / 500.0, rel=1e-6)
+
+
+def test_assignment_solver_failure_is_no_solution() -> None:
+    """cvxpy's exception on an unmapped HiGHS status (here: 1e100 coordinates) is no_solution,
+    not a traceback."""
+    inst = Instance(robots=[[0.0, 0.0], [2e100, 0.0]], tasks=[[1e100, 1e100], [2e100, 5.0]])
+    res = solve(inst, "assignment")
+    assert res.status in (Status.NO_SOLUTION, Status.FEASIBLE)
+    if res.status is Status.NO_SOLUTION:
+        assert res.info["solver_error"]

@@ -16,8 +16,9 @@ from contextlib import contextmanager
 from typing import Any
 
 from ..errors import InputError
+from ..instance import Instance
 
-__all__ = ["MipOptions", "new_highs", "no_banner", "parse_options", "threads_for"]
+__all__ = ["MipOptions", "new_highs", "no_banner", "parse_options", "threads_for", "unit_scale"]
 
 _SCHEDULER_THREADS: int | None = None
 
@@ -147,3 +148,20 @@ def parse_options(options: Mapping[str, Any], n_jobs: int,
             raise InputError("option", f"{name} is {value!r}; expected a mapping")
         extra[name] = value
     return MipOptions(gap, threads, path, nodes, extra)
+
+
+def unit_scale(instance: Instance) -> float:
+    """An exact power of two that brings the longest arc into [512, 1024), or 1 when it is
+    already within [1, 1e6].
+
+    The cut separators and the optimality test use absolute tolerances (about 1e-6), and HiGHS
+    its own (1e-7 primal feasibility): on a micro-scale box they swamp the objective, and
+    ``optimal`` was reported with a bound above a cheaper feasible route set. The routing problem
+    is scale-invariant and a power-of-two factor is exact in floating point, so the model is
+    solved in these units and its bound is scaled back.
+    """
+    longest = max(float(instance.robot_task.max(initial=0.0)),
+                  float(instance.task_task.max(initial=0.0)))
+    if longest == 0.0 or 1.0 <= longest <= 1e6:
+        return 1.0
+    return float(2.0 ** (9 - math.floor(math.log2(longest))))

@@ -25,7 +25,7 @@ from ..instance import Instance
 from ..result import Result
 from ..solution import Solution
 from ..status import Status, from_highs
-from ._highs import no_banner, parse_options, threads_for
+from ._highs import no_banner, parse_options, threads_for, unit_scale
 
 __all__ = ["nearest_neighbour_order", "solve_assignment"]
 
@@ -83,11 +83,12 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
                       info={"model": "assignment (eqs. 3-5)", "assignment_objective": 0.0,
                             "gap": 0.0, "nodes": 0, "mip_rel_gap": opts.mip_rel_gap})
     c = np.asarray(instance.robot_task)
+    scale = unit_scale(instance)  # exact power of two: HiGHS' absolute tolerances stay meaningful
     x = cp.Variable((n_a, n_t), boolean=True)
     constraints = [cp.sum(x, axis=0) == 1]
     if instance.max_tasks_per_robot is not None:
         constraints.append(cp.sum(x, axis=1) <= cap)
-    prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(c, x))), constraints)
+    prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(c * scale, x))), constraints)
     highs_options: dict[str, Any] = {"mip_rel_gap": opts.mip_rel_gap, "random_seed": seed,
                                      "threads": threads_for(opts.threads)}
     if time_limit is not None:
@@ -98,17 +99,26 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
         highs_options["write_model_file"] = opts.write_model
         highs_options["write_model_to_file"] = True
     t1 = time.perf_counter()
-    with no_banner():
-        prob.solve(solver=cp.HIGHS, **highs_options)
+    solver_error = None
+    try:
+        with no_banner():
+            prob.solve(solver=cp.HIGHS, **highs_options)
+    except (cp.error.SolverError, ValueError) as e:
+        # cvxpy raises on HiGHS statuses it does not map (UNKNOWN, model errors): no solution
+        solver_error = f"{type(e).__name__}: {e}"
     solve_s = time.perf_counter() - t1
     # cvxpy's HiGHS interface puts the HighsInfo object here (typed as a dict in cvxpy)
     stats: Any = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
     # cvxpy reports "user_limit" with an all-zero x when no incumbent exists: trust HiGHS's own
     # primal solution status, then check the vector ourselves (RELIABILITY.md section 1)
-    valid = stats is not None and int(getattr(stats, "primal_solution_status", 0)) == 2
+    valid = (solver_error is None and stats is not None
+             and int(getattr(stats, "primal_solution_status", 0)) == 2)
     text = {"optimal": "Optimal", "infeasible": "Infeasible"}.get(str(prob.status),
                                                                   str(prob.status))
-    status = from_highs(text, valid)
+    model_status = from_highs(text, valid)
+    # the file's cost is the routing cost of these routes, which eqs. 3-5 do not optimise: the
+    # solution is only feasible for the routing problem, whatever the assignment model's status
+    status = Status.FEASIBLE if model_status is Status.OPTIMAL else model_status
     solution = None
     objective = None
     if status.has_solution and x.value is not None:
@@ -126,12 +136,13 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
     gap = float(stats.mip_gap) if stats is not None and math.isfinite(stats.mip_gap) else None
     nodes = int(stats.mip_node_count) if stats is not None else 0
     info = {"model": "assignment (eqs. 3-5)", "assignment_objective": objective,
-            "assignment_bound": (float(stats.mip_dual_bound) if stats is not None
+            "assignment_status": model_status.value,
+            "assignment_bound": (float(stats.mip_dual_bound) / scale if stats is not None
                                  and math.isfinite(stats.mip_dual_bound) else None),
             "note": "objective of eqs. 3-5 (star distances); not the path cost, not a bound on it",
             "ordering": "nearest neighbour from the robot's start", "gap": gap,
             "nodes": max(nodes, 0), "mip_rel_gap": opts.mip_rel_gap, "threads": opts.threads,
-            "cvxpy_status": str(prob.status)}
+            "cvxpy_status": str(prob.status), "solver_error": solver_error}
     if opts.write_model is not None:
         info["model_file"] = opts.write_model
     return Result("assignment", status, solution, lower_bound=None,

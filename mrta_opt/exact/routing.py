@@ -60,7 +60,7 @@ import logging
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -73,7 +73,7 @@ from ..result import Result
 from ..solution import Solution, evaluate
 from ..status import Status
 from . import separation as sep
-from ._highs import MipOptions, new_highs, parse_options, threads_for
+from ._highs import MipOptions, new_highs, parse_options, threads_for, unit_scale
 
 __all__ = ["lower_bound", "solve_milp"]
 
@@ -706,6 +706,21 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
                   runtime_s=time.perf_counter() - t0, stage_times=stage, info=info)
 
 
+def _scaled_run(instance: Instance, **kwargs: Any) -> Result:
+    f = unit_scale(instance)
+    if f == 1.0:
+        return _run(instance, **kwargs)
+    scaled = instance.with_(robots=instance.robots * f, tasks=instance.tasks * f)
+    res = _run(scaled, **kwargs)
+    info = dict(res.info)
+    for key in ("objective", "mip_dual_bound", "root_bound"):
+        if isinstance(info.get(key), float):
+            info[key] = info[key] / f
+    info["objective_scale"] = f
+    lb = res.lower_bound / f if res.lower_bound is not None else None
+    return replace(res, lower_bound=lb, info=info)
+
+
 def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
                n_jobs: int = 1, warm_start: Solution | None = None, **options: Any) -> Result:
     """Method ``milp``: the routing optimum (min total length), with a proven lower bound.
@@ -748,8 +763,8 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
         route set found, the warm start at worst, with the proven bound), or ``no_solution``.
         ``info`` has ``gap``, ``nodes``, ``mip_rel_gap``, ``cuts``, ``root_bound`` and more.
     """
-    return _run(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
-                warm_start=warm_start, options=dict(options), mip=True)
+    return _scaled_run(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
+                       warm_start=warm_start, options=dict(options), mip=True)
 
 
 def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1) -> float:
@@ -760,7 +775,7 @@ def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads:
     """
     if instance.n_tasks == 0:
         return 0.0
-    res = _run(instance, seed=0, time_limit=time_limit, n_jobs=threads, warm_start=None,
-               options={}, mip=False)
+    res = _scaled_run(instance, seed=0, time_limit=time_limit, n_jobs=threads,
+                      warm_start=None, options={}, mip=False)
     lb = res.lower_bound
     return float(lb) if lb is not None and math.isfinite(lb) else 0.0
