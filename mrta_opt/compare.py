@@ -12,6 +12,7 @@ row gets a certified optimality gap ``(cost - best proven bound) / best proven b
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import json
 import math
@@ -161,10 +162,31 @@ def _instance_for(case: int, seed: int, fire: bool) -> Any:
     return paper_case(case, seed)
 
 
+_WARMED: set[str] = set()
+
+
+def _warm_up(method: str, fire: bool) -> None:
+    """Run ``method`` once, untimed, on a small instance in this worker process.
+
+    The first call of a method pays for imports, numba's compiled-code loading and k-means'
+    thread start-up; without this the first timed row of each method (case 1, seed 0) would
+    carry that one-off cost and distort the speedups.
+    """
+    if method in _WARMED:
+        return
+    _WARMED.add(method)
+    small = _instance_for(1, 10_000, fire)
+    # the timed run that follows reports any real failure
+    with contextlib.suppress(Exception):
+        solve(small, method, seed=0,
+              time_limit=0.5 if method in ("ortools", "ga", "milp") else None)
+
+
 def run_unit(case: int, seed: int, method: str, time_limit: float | None, n_jobs: int,
              extra: dict[str, Any]) -> dict[str, Any]:
     """Solve one (case, seed, method) and return a JSON-ready cache entry (row + routes)."""
     fire = method in FIRE_METHODS
+    _warm_up(method, fire)
     inst = _instance_for(case, seed, fire)
     warm = extra.pop("warm_start", None)
     warm_sol = Solution(warm) if warm is not None else None
