@@ -39,6 +39,10 @@ METHODS: dict[str, str] = {
     "clustered-mmp": "mrta_opt.imitation.variants:solve_clustered_mmp",
 }
 
+#: Methods that have no use for a starting solution: given one, they say so instead of
+#: silently ignoring it.
+NO_WARM_START = frozenset({"nearest", "assignment", "mmp", "clustered-mmp"})
+
 _LOADED: dict[str, MethodFn] = {}
 
 
@@ -151,6 +155,10 @@ def solve(
         empty = Solution([[] for _ in range(instance.n_robots)])
         return check_result(instance, Result(method, Status.OPTIMAL, empty, lower_bound=0.0,
                                              seed=seed))
+    if warm_start is not None and method in NO_WARM_START:
+        takes = sorted(set(METHODS) - NO_WARM_START)
+        raise InputError("warm_start", f"is given, but method {method!r} does not use one; "
+                                       f"methods that do: {takes}")
     if warm_start is not None:
         if not isinstance(warm_start, Solution):
             warm_start = Solution(warm_start)  # plain lists of routes; InputError if malformed

@@ -71,7 +71,7 @@ def test_bad_common_arguments(tiny: Instance, kwargs: dict, field: str) -> None:
 def test_infeasible_warm_start_is_rejected(tiny: Instance) -> None:
     """A warm start must itself be feasible."""
     with pytest.raises(InputError, match="warm_start"):
-        solve(tiny, "nearest", warm_start=Solution([[0], []]))
+        solve(tiny, "ortools", warm_start=Solution([[0], []]))
 
 
 def test_warm_start_as_plain_lists_and_non_instance(tiny: Instance, case1: Instance) -> None:
@@ -84,3 +84,11 @@ def test_warm_start_as_plain_lists_and_non_instance(tiny: Instance, case1: Insta
     with pytest.raises(InputError) as info:
         solve("inst.json", "nearest")  # type: ignore[arg-type]
     assert info.value.field == "instance"
+
+
+@pytest.mark.parametrize("method", ["nearest", "assignment"])
+def test_warm_start_is_refused_by_methods_that_ignore_it(tiny: Instance, method: str) -> None:
+    """A method that cannot use a starting solution says so instead of ignoring it."""
+    start = solve(tiny, "nearest").solution
+    with pytest.raises(InputError, match="does not use one"):
+        solve(tiny, method, warm_start=start)
