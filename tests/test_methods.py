@@ -64,7 +64,7 @@ def test_status_without_solution_is_caught(tiny: Instance) -> None:
 def test_bad_common_arguments(tiny: Instance, kwargs: dict, field: str) -> None:
     """Seed, time limit and worker count are validated before any method runs."""
     with pytest.raises(InputError) as info:
-        solve(tiny, "nearest", **kwargs)
+        solve(tiny, "ortools", **kwargs)
     assert info.value.field == field
 
 
