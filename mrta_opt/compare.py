@@ -6,7 +6,8 @@ and writes tidy tables (CSV, Markdown, LaTeX) and figures to ``results/``. Each 
 a rerun skips what is done. A method that crashes or hangs becomes a failure row.
 
 The MILP runs last for each instance, warm-started from the best heuristic solution, so every
-row gets a certified optimality gap ``(cost - best proven bound) / best proven bound``.
+row of an instance on which the MILP found a bound gets a certified optimality gap
+``(cost - best proven bound) / best proven bound``.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import contextlib
 import hashlib
 import json
 import math
+import multiprocessing
 import platform
 import sys
 import time
@@ -215,7 +217,11 @@ class _Worker:
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         if self.pool is None:
-            self.pool = ProcessPoolExecutor(max_workers=1)
+            # fork where the platform has it: the worker then sees methods registered at run
+            # time (a user's own heuristic), and starts without re-importing everything
+            ctx = (multiprocessing.get_context("fork")
+                   if "fork" in multiprocessing.get_all_start_methods() else None)
+            self.pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
         return self.pool.submit(fn, *args)
 
     def kill(self) -> None:
@@ -230,6 +236,16 @@ class _Worker:
         if self.pool is not None:
             self.pool.shutdown(wait=True)
             self.pool = None
+
+
+def _fingerprint(versions: dict[str, str]) -> str:
+    """A hash of mrta_opt's own source files and the library versions."""
+    h = hashlib.sha1(json.dumps(versions, sort_keys=True).encode())
+    root = Path(__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:12]
 
 
 def _key(case: int, seed: int, method: str, params: dict[str, Any]) -> str:
@@ -295,6 +311,7 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
     entries: dict[tuple[int, int, str], dict[str, Any]] = {}
     worker = _Worker()
     versions = _versions()
+    code = _fingerprint(versions)
     bar = tqdm(total=len(units), disable=not progress, unit="run", file=sys.stderr,
                dynamic_ncols=True)
     try:
@@ -311,8 +328,9 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
                 best = _best_routes(entries, case, seed)
                 if best is not None:
                     extra["warm_start"] = best
-            params = {"time_limit": tl, "n_jobs": 1, **{k: v for k, v in extra.items()
-                                                        if k != "warm_start"},
+            # the code and library fingerprint: a rerun after a change redoes the rows
+            params = {"time_limit": tl, "n_jobs": cfg.n_jobs, "code": code,
+                      **{k: v for k, v in extra.items() if k != "warm_start"},
                       "warm_cost": _best_cost(entries, case, seed) if method == "milp" else None}
             key = _key(case, seed, method, params)
             entry = cache.get(key) if cache is not None else None
@@ -398,6 +416,13 @@ def _frame(entries: dict[tuple[int, int, str], dict[str, Any]],
     df = df.join(best_bound, on=["case", "seed"]).join(best_known, on=["case", "seed"])
     df.loc[~routing, ["best_bound", "best_known"]] = float("nan")
     df["opt_gap"] = (df["cost"] - df["best_bound"]) / df["best_bound"]
+    # every cost passed the independent check, so a cost below a proven bound means the bound
+    # is wrong: flag it loudly rather than print a negative gap
+    df["below_best_bound"] = df["cost"] < df["best_bound"] * (1 - 1e-6)
+    if df["below_best_bound"].any():
+        bad = df[df["below_best_bound"]][["case", "seed", "method", "cost", "best_bound"]]
+        print(f"WARNING: costs below a proven lower bound (a wrong bound):\n{bad}",
+              file=sys.stderr)
     df["gap_to_best_known"] = (df["cost"] - df["best_known"]) / df["best_known"]
     # the paper's speedup: non-clustering GA time to reach the clustered GA's cost / clustered
     ga_time = df[df["method"] == "ga"].set_index(["case", "seed"])["runtime_s"]

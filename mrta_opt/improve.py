@@ -125,8 +125,8 @@ def solve_clustered_ls(
     info.setdefault("started_from", start)
 
     t1 = time.perf_counter()
-    # stream 0 is left for any future stage; the improvement draws from its own stream
-    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
+    # a stream of its own: SeedSequence(seed).spawn(k)[i] would repeat cluster i's GA stream
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
     new_routes, stats = improve_routes(instance, routes, rng, params, deadline=deadline)
     t_ls = time.perf_counter() - t1
     solution = Solution(new_routes)

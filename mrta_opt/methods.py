@@ -150,11 +150,6 @@ def solve(
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs == 0 or n_jobs < -1:
         raise InputError("n_jobs", f"is {n_jobs!r}; expected a whole number >= 1, or -1 for all")
     fn = get_method(method)
-    if instance.n_tasks == 0:
-        # every method would agree; no solver is asked about an empty model
-        empty = Solution([[] for _ in range(instance.n_robots)])
-        return check_result(instance, Result(method, Status.OPTIMAL, empty, lower_bound=0.0,
-                                             seed=seed))
     if warm_start is not None and method in NO_WARM_START:
         takes = sorted(set(METHODS) - NO_WARM_START)
         raise InputError("warm_start", f"is given, but method {method!r} does not use one; "
@@ -165,6 +160,11 @@ def solve(
         ev = evaluate(instance, warm_start)
         if not ev.feasible:
             raise InputError("warm_start", f"is infeasible: {ev.reason}")
+    if instance.n_tasks == 0:
+        # every method would agree; no solver is asked about an empty model
+        empty = Solution([[] for _ in range(instance.n_robots)])
+        return check_result(instance, Result(method, Status.OPTIMAL, empty, lower_bound=0.0,
+                                             seed=seed))
     t0 = time.perf_counter()
     result = fn(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
                 warm_start=warm_start, **options)

@@ -112,12 +112,18 @@ def solve_ortools(
     limit = DEFAULT_TIME_LIMIT if time_limit is None else float(time_limit)
     params.time_limit.FromMilliseconds(max(1, int(limit * 1000)))
     if solution_limit is not None:
-        params.solution_limit = int(solution_limit)
+        if (isinstance(solution_limit, bool) or not isinstance(solution_limit, int)
+                or solution_limit < 1):
+            raise InputError("solution_limit", f"is {solution_limit!r}; expected a whole "
+                                               "number >= 1")
+        params.solution_limit = solution_limit
     params.log_search = bool(log_search)
 
     if warm_start is not None:
         routing.CloseModelWithParameters(params)
-        initial = routing.ReadAssignmentFromRoutes([list(r) for r in warm_start.routes], True)
+        # routes are given as routing indices, not as node numbers
+        initial = routing.ReadAssignmentFromRoutes(
+            [[manager.NodeToIndex(t) for t in r] for r in warm_start.routes], True)
         assignment = routing.SolveFromAssignmentWithParameters(initial, params)
     else:
         assignment = routing.SolveWithParameters(params)

@@ -38,6 +38,7 @@ def test_no_heuristic_row_beats_a_proven_bound(tmp_path: Path) -> None:
     assert (milp["status"] == "optimal").all()
     assert (df["cost"] >= df["best_bound"] * (1 - 1e-9)).all()
     assert (df["opt_gap"] >= -1e-9).all()
+    assert not df["below_best_bound"].any()
 
 
 def test_rerun_resumes_from_the_cache(tmp_path: Path) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from _brute import routing_optimum
@@ -146,3 +148,27 @@ def test_speedup_experiment_reports_both_runs():
         assert out["ga_cost"] <= out["clustered_cost"] * (1 + 1e-9)
     else:
         assert out["ga_time_s"] >= 1.0 and out["speedup_is_lower_bound"]
+
+
+def test_target_equal_to_a_reached_cost_counts_as_reached():
+    """A target equal to a cost the GA reaches (as evaluate() sums it) is reached, not missed
+    by a last-bit difference between the compiled and the exact sum."""
+    from mrta_opt import paper_case, solve
+
+    inst = paper_case(1, 0)
+    first = solve(inst, "ga", seed=3, max_iterations=200)
+    again = solve(inst, "ga", seed=3, target=first.cost, max_iterations=200)
+    assert again.info["target_reached"] is True
+    assert again.cost <= first.cost * (1 + 1e-9)
+
+
+def test_restarts_are_counted_in_the_nfe():
+    """Each restart evaluates a fresh population: the NFE history keeps rising and ends at
+    the reported NFE."""
+    from mrta_opt import paper_case, solve
+
+    res = solve(paper_case(1, 1), "ga", seed=0, max_iterations=400, restart_after=20)
+    assert res.info["restarts"] > 0
+    nfe = [n for n, _ in res.history]
+    assert all(b > a for a, b in itertools.pairwise(nfe))
+    assert nfe[-1] == res.info["nfe"]

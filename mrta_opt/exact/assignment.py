@@ -59,8 +59,9 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
     n_jobs
         Default for ``threads``.
     warm_start
-        Ignored: the model is an LP with an integral optimum (the constraint matrix is totally
-        unimodular), so HiGHS needs no incumbent. Accepted so that every method has one signature.
+        Not taken (:func:`mrta_opt.methods.solve` refuses one for this method): the model is
+        an LP with an integral optimum (the constraint matrix is totally unimodular), so HiGHS
+        needs no incumbent. The parameter keeps the common method signature.
     **options
         ``mip_rel_gap``, ``threads``, ``mip_max_nodes``, ``write_model`` (``.mps``/``.lp``, written
         by HiGHS itself during the solve through its ``write_model_to_file`` option).

@@ -447,14 +447,24 @@ class _Model:
         return bound, rounds
 
     def fix_by_reduced_cost(self, lp_bound: float, upper: float) -> int:
-        """Fix to 0 every arc that no solution cheaper than ``upper`` can use."""
+        """Fix to 0 every arc that no solution cheaper than ``upper`` can use.
+
+        Only valid with the duals of an LP solved to optimality and with that same LP's
+        objective: a root loop cut short by the deadline (or followed by added rows) leaves
+        duals that prove nothing, and fixing on them could cut off the optimum and so report a
+        bound above it. ``lp_bound`` (the best of earlier rounds) is therefore not used for the
+        slack, only as a sanity cap.
+        """
         h = self.h
+        if h.modelStatusToString(h.getModelStatus()) != "Optimal":
+            return 0
         sol = h.getSolution()
         if not sol.dual_valid:
             return 0
+        lp_obj = min(float(h.getInfo().objective_function_value), lp_bound)
         rc = np.array(sol.col_dual)
         v = np.array(sol.col_value)
-        slack = upper - lp_bound + 1e-6 * max(1.0, abs(upper))
+        slack = upper - lp_obj + 1e-6 * max(1.0, abs(upper))
         rc, v = rc[: self.lay.n_arcs], v[: self.lay.n_arcs]
         fix = np.flatnonzero((rc > slack) & (v < 1e-9))
         if fix.size:
@@ -464,7 +474,7 @@ class _Model:
 
 
 def _local_search(inst: Instance, routes: list[list[int]], deadline: float) -> list[list[int]]:
-    """Relocate, swap and 2-opt moves (first improvement) until none helps or time is up."""
+    """Relocate and 2-opt moves (first improvement) until none helps or time is up."""
     rt, tt, cap, closed = inst.robot_task, inst.task_task, inst.cap, inst.return_to_start
 
     def length(i: int, r: list[int]) -> float:
@@ -771,7 +781,8 @@ def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads:
     """A proven lower bound on the routing optimum: the LP relaxation with separated cuts.
 
     Cheap at any size (an LP with ``N_t^2`` columns and the cut rounds the time allows); the
-    compare harness uses it for its gap column when the MILP is not run to the end.
+    benchmarks use it for a gap column when the MILP is not run (the compare harness takes the
+    bound of its warm-started, time-limited MILP instead).
     """
     if instance.n_tasks == 0:
         return 0.0

@@ -98,12 +98,16 @@ def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int |
     rows, cols = np.nonzero(xt > _EPS)
     w = xt[rows, cols]
     dj = np.flatnonzero(depot_in > _EPS)
-    unit = 0 if cap is None else _SCALE // cap
-    big = _SCALE * (n + 2)
+    # scipy's max-flow takes int32 capacities: the uncuttable arc (scale * (n + 2)) and the
+    # total flow (about 2 n scale) must stay below 2**31, or from ~213 tasks the capacities
+    # wrap negative and the separator silently finds nothing
+    scale = min(_SCALE, (2**31 - 1) // (4 * (n + 2)))
+    unit = 0 if cap is None else scale // cap
+    big = scale * (n + 2)
     seeds = np.arange(n, dtype=np.int64) if seeds is None else seeds
     base_r = np.concatenate([rows, np.full(len(dj), s), np.arange(n)])
     base_c = np.concatenate([cols, dj, np.full(n, t)])
-    base_w = np.concatenate([np.floor(w * task_weight * _SCALE), np.floor(depot_in[dj] * _SCALE),
+    base_w = np.concatenate([np.floor(w * task_weight * scale), np.floor(depot_in[dj] * scale),
                              np.full(n, unit, dtype=np.float64)]).astype(np.int64)
     found: list[NDArray[np.int64]] = []
     seen: set[bytes] = set()

@@ -379,7 +379,9 @@ def solve_ga(
     if time_limit is not None:
         crits.append(MaxRuntime(float(time_limit)))
     crit: Criterion = MultipleCriteria(tuple(crits)) if crits else MaxIterations(prm.max_iterations)
-    goal = float(target) if target is not None else -math.inf
+    # the target is an evaluate() cost (math.fsum over coordinates); the GA sums in compiled code,
+    # so the same route set can differ in the last bits: allow TargetCost's relative 1e-9
+    goal = float(target) + 1e-9 * abs(float(target)) if target is not None else -math.inf
 
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     npop = prm.population
@@ -398,6 +400,7 @@ def solve_ga(
     best = float(fit[0])
     best_ca, best_ct = ca_pop[0].copy(), ct_pop[0].copy()
     hist = [np.array([best])]
+    hist_nfe = [np.array([npop], dtype=np.int64)]
     it, last_imp, stopped_by = 0, 0, "max_iterations"
     # the current population's own progress, for restarts; best/last_imp are over the whole run
     epoch_best, epoch_imp, restarts = best, 0, 0
@@ -405,8 +408,8 @@ def solve_ga(
         if best <= goal:
             stopped_by = "TargetCost"
             break
-        state = StopState(it, npop + it * per_gen, best, time.perf_counter() - t0, it - last_imp,
-                          n_t)
+        state = StopState(it, npop * (1 + restarts) + it * per_gen, best,
+                          time.perf_counter() - t0, it - last_imp, n_t)
         if it > 0 and crit(state):
             stopped_by = fired(crit, state) or type(crit).__name__
             break
@@ -436,12 +439,15 @@ def solve_ga(
             last_imp = it + 1 + int(gained[-1])
             best = float(run_best[-1])
             best_ca, best_ct = ca_pop[0].copy(), ct_pop[0].copy()
+        # every restart evaluates a fresh population of npop
+        hist_nfe.append(npop * (1 + restarts) + per_gen * np.arange(it + 1, it + done + 1,
+                                                                    dtype=np.int64))
         it += done
         hist.append(run_best)
     if best <= goal:
         stopped_by = "TargetCost"
     hb = np.concatenate(hist)
-    hn = npop + per_gen * np.arange(len(hb), dtype=np.int64)
+    hn = np.concatenate(hist_nfe)
     idx = np.unique(np.linspace(0, len(hb) - 1, min(len(hb), 1000)).round().astype(np.int64))
     routes = decode(best_ca, best_ct)
     info = {
@@ -450,7 +456,7 @@ def solve_ga(
         "stopped_by": stopped_by,
         "iterations": int(it),
         "last_improvement": int(last_imp),
-        "nfe": int(npop + it * per_gen),
+        "nfe": int(npop * (1 + restarts) + it * per_gen),
         "ca_probability": float(p_ca),
         "restart_after": restart_after,
         "restarts": restarts,

@@ -367,11 +367,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                      degree=args.degree, quantile=args.quantile, margin=args.margin,
                      progress=True)
     data["runtime_s"] = round(time.perf_counter() - t0, 3)
+    from ..io import write_json
+
     out = Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    tmp.replace(out)
+    write_json(out, data)  # atomic; an unwritable path is an InputError (exit 2)
     coef = ", ".join(f"{c:.6g}" for c in data["coefficients"])
     print(f"wrote {out}: coefficients [{coef}] (highest power first), "
           f"{data['runtime_s']:.1f}s")

@@ -22,7 +22,8 @@ Both return ordinary :class:`~mrta_opt.result.Result` objects whose routes pass
 model: bid evaluations, decision rounds, average profit per robot, value remaining and the
 mission makespan (seconds; ``Result.makespan`` is the longest route in metres, as for every
 method). The dispatcher needs no time limit (it is a few milliseconds), has no parallel workers
-and takes no warm start, so ``time_limit``, ``n_jobs`` and ``warm_start`` are accepted and unused.
+and takes no warm start (:func:`mrta_opt.methods.solve` refuses one), so ``time_limit``, ``n_jobs``
+and ``warm_start`` are in the signature only to keep it common to every method.
 """
 
 from __future__ import annotations
