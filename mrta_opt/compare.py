@@ -37,6 +37,7 @@ from .generate import PAPER_CASES, paper_case
 from .io import read_json, write_json
 from .methods import available_methods, solve
 from .solution import Solution
+from .workers import check_n_jobs
 
 __all__ = ["DEFAULT_METHODS", "RunConfig", "main", "run"]
 
@@ -102,10 +103,8 @@ class RunConfig:
         for m in self.methods:
             if m not in have:
                 raise InputError("methods", f"has {m!r}; available: {sorted(have)}")
-        nj = self.n_jobs
-        if isinstance(nj, bool) or not isinstance(nj, int) or nj == 0 or nj < -1:
-            # checked here, not per unit: otherwise every unit becomes a failure row
-            raise InputError("n_jobs", f"is {nj!r}; expected a whole number >= 1, or -1 for all")
+        # checked here, not per unit: otherwise every unit becomes a failure row
+        check_n_jobs(self.n_jobs)
         for name in ("milp_time_limit", "ortools_time_limit", "ga_time_cap"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):

@@ -21,6 +21,7 @@ from .instance import Instance
 from .result import Result
 from .solution import Solution, evaluate
 from .status import Status
+from .workers import check_n_jobs
 
 __all__ = ["METHODS", "available_methods", "check_result", "get_method", "register", "solve"]
 
@@ -147,8 +148,7 @@ def solve(
         isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0
     )):
         raise InputError("time_limit", f"is {time_limit!r}; expected a positive number of seconds")
-    if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs == 0 or n_jobs < -1:
-        raise InputError("n_jobs", f"is {n_jobs!r}; expected a whole number >= 1, or -1 for all")
+    check_n_jobs(n_jobs)
     fn = get_method(method)
     if warm_start is not None and method in NO_WARM_START:
         takes = sorted(set(METHODS) - NO_WARM_START)

@@ -17,7 +17,6 @@ long as no wall-clock limit (``time_limit``) cuts a GA short.
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -42,6 +41,7 @@ from .instance import Instance
 from .result import Result
 from .solution import Solution
 from .status import Status
+from .workers import check_n_jobs, n_workers
 
 __all__ = ["Decomposition", "decompose", "solve_clustered_ga"]
 
@@ -142,8 +142,6 @@ def _chunks(items: list[Any], n: int) -> list[list[Any]]:
     return [items[i : i + size] for i in range(0, len(items), size)]
 
 
-def _workers(n_jobs: int) -> int:
-    return (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
 
 
 def _executor_workers(executor: Any) -> int:
@@ -233,8 +231,7 @@ def solve_clustered_ga(
     min_tasks = options.get("parallel_min_tasks", PARALLEL_MIN_TASKS)
     if isinstance(min_tasks, bool) or not isinstance(min_tasks, int) or min_tasks < 0:
         raise InputError("parallel_min_tasks", f"is {min_tasks!r}; expected a whole number >= 0")
-    if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs == 0 or n_jobs < -1:
-        raise InputError("n_jobs", f"is {n_jobs!r}; expected a whole number >= 1, or -1 for all")
+    check_n_jobs(n_jobs)
     if executor is not None and not callable(getattr(executor, "submit", None)):
         raise InputError("executor", f"is {executor!r:.60}; expected an object with submit()")
 
@@ -267,7 +264,7 @@ def solve_clustered_ga(
     if executor is not None:
         workers = _executor_workers(executor)
     else:
-        workers = _workers(n_jobs) if use_pool else 1
+        workers = n_workers(n_jobs) if use_pool else 1
     if time_limit is not None:
         left = time_limit - (t_alg - t_start)
         share = max(left, 1e-3) * min(workers, max(1, len(nonempty))) / max(1, len(nonempty))
@@ -288,7 +285,7 @@ def solve_clustered_ga(
     elif use_pool:
         from joblib import Parallel, delayed
 
-        batches = _chunks(jobs, 4 * _workers(n_jobs))
+        batches = _chunks(jobs, 4 * n_workers(n_jobs))
         out = Parallel(n_jobs=n_jobs, backend="loky")(delayed(_run_batch)(b) for b in batches)
         runs = [r for b in out for r in b]
         backend = "loky"

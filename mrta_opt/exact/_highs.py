@@ -17,6 +17,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..instance import Instance
+from ..workers import n_workers
 
 __all__ = ["MipOptions", "new_highs", "no_banner", "parse_options", "threads_for", "unit_scale"]
 
@@ -121,7 +122,7 @@ def parse_options(options: Mapping[str, Any], n_jobs: int,
         raise InputError("option", f"{unknown[0]!r} is not an option of this method; "
                                    f"expected one of {sorted(known)}")
     gap = _number("mip_rel_gap", options.get("mip_rel_gap", 1e-4), 0.0, 1.0)
-    default_threads = (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
+    default_threads = n_workers(n_jobs)
     threads = _whole("threads", options.get("threads", default_threads), 1)
     path = options.get("write_model")
     if path is not None:

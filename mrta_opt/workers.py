@@ -1,0 +1,25 @@
+"""The ``n_jobs`` convention shared by every method and the harness.
+
+``n_jobs`` is a whole number >= 1, or ``-1`` for every core; results never depend on it.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from .errors import InputError
+
+__all__ = ["check_n_jobs", "n_workers"]
+
+
+def check_n_jobs(n_jobs: Any) -> int:
+    """Return ``n_jobs`` if it follows the convention, else raise InputError naming it."""
+    if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs == 0 or n_jobs < -1:
+        raise InputError("n_jobs", f"is {n_jobs!r}; expected a whole number >= 1, or -1 for all")
+    return n_jobs
+
+
+def n_workers(n_jobs: int) -> int:
+    """How many workers ``n_jobs`` means on this machine (``-1``: every core)."""
+    return (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
