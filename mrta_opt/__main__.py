@@ -1,4 +1,4 @@
-"""``python -m mrta_opt``: generate, solve, evaluate and plot instances (PROBLEM.md's contract).
+"""``python -m mrta_opt``: generate, solve, evaluate and plot instances (see docs/PROBLEM.md).
 
 Exit status: 0 success; 1 an infeasible solution (evaluate) or no solution found (solve);
 2 bad input (one line on stderr naming the field and the value; no output file written);

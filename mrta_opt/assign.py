@@ -3,7 +3,7 @@
 The cost of giving cluster ``c`` to robot ``i`` is the distance from the robot to the nearest task
 of the cluster. OR-Tools' ``SimpleLinearSumAssignment`` takes integer costs only and silently
 truncates floats, wants a square problem, and can crash if its results are read before a
-successful solve (RELIABILITY.md section 2), so :func:`assign_robots` rejects non-finite costs,
+successful solve (docs/RELIABILITY.md section 2), so :func:`assign_robots` rejects non-finite costs,
 scales and rounds with :func:`numpy.rint`, checks for overflow, pads to square, and reads the
 matching only after status ``OPTIMAL``.
 """
@@ -17,7 +17,7 @@ from .errors import InputError
 
 __all__ = ["assign_robots", "robot_cluster_costs"]
 
-#: Costs are multiplied by this before rounding (RELIABILITY.md: 1e6 was exact in 2000 trials).
+#: Costs are multiplied by this before rounding (docs/RELIABILITY.md: 1e6 was exact in 2000 trials).
 _SCALE = 1e6
 #: OR-Tools' own guard: max |cost| * (n + 1) must stay below this.
 _LIMIT = 2**62

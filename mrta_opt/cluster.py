@@ -9,7 +9,7 @@ The centres are then recomputed and the flow solved again until the labels stop 
 size-constrained k-means in the manner of Bradley, Bennett and Demiriz, 2000).
 
 Two degenerate inputs are handled on purpose rather than through scikit-learn's
-``ConvergenceWarning`` (RELIABILITY.md section 3):
+``ConvergenceWarning`` (docs/RELIABILITY.md section 3):
 
 * duplicate points are merged first and clustered with their multiplicity as a sample weight
   (the same objective), so k-means never sees fewer distinct points than it has clusters;
@@ -68,7 +68,8 @@ def partition(
         The most points a cluster may hold (``L_t``), or ``None`` for no cap. ``k * cap >= n`` is
         required.
     seed
-        ``random_state`` of k-means.
+        ``random_state`` of k-means (a seed of ``2**32`` or more is folded into its range by
+        :func:`mrta_opt.seeds.native_seed`).
     n_init
         Number of k-means restarts; the best inertia wins.
     max_repair_iter
@@ -137,7 +138,9 @@ def _kmeans(
     from sklearn.exceptions import ConvergenceWarning
     from threadpoolctl import threadpool_limits
 
-    km = KMeans(n_clusters=k, n_init=n_init, random_state=seed)
+    from .seeds import SKLEARN_SEED_LIMIT, native_seed
+
+    km = KMeans(n_clusters=k, n_init=n_init, random_state=native_seed(seed, SKLEARN_SEED_LIMIT))
     # small problems on one OpenMP thread: on a busy 2-core machine the threads' barriers cost
     # 60-150 ms per fit against 15-30 ms single-threaded (Table 1 sizes, measured)
     threads = 1 if len(uniq) * k <= _FULL_ARCS else None

@@ -37,7 +37,7 @@ def uniform(
     box
         Side of the square the coordinates are drawn from.
     max_tasks_per_robot
-        ``L_t``; ``"default"`` means PROBLEM.md's ``ceil(1.5 N_t / N_a)``, ``None`` no cap.
+        ``L_t``; ``"default"`` means docs/PROBLEM.md's ``ceil(1.5 N_t / N_a)``, ``None`` no cap.
     return_to_start
         Closed routes if true.
     name

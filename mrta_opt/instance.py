@@ -1,6 +1,6 @@
 """The problem: robots with start positions, tasks with positions, and a per-robot task cap.
 
-See PROBLEM.md (design folder) for the contract: Euclidean float64 distances on the coordinates as
+See docs/PROBLEM.md for the contract: Euclidean float64 distances on the coordinates as
 given, every task done by exactly one robot, at most ``L_t`` tasks per robot, open routes unless
 ``return_to_start``.
 """
@@ -233,7 +233,7 @@ def _checked(d: NDArray[np.float64], name: str) -> NDArray[np.float64]:
 
 
 def default_cap(n_tasks: int, n_robots: int) -> int:
-    """PROBLEM.md's default ``L_t = ceil(1.5 * N_t / N_a)`` (at least 1)."""
+    """docs/PROBLEM.md's default ``L_t = ceil(1.5 * N_t / N_a)`` (at least 1)."""
     if n_robots < 1:
         raise InputError("robots", f"is {n_robots}; expected >= 1")
     return max(1, math.ceil(1.5 * n_tasks / n_robots))

@@ -1,4 +1,4 @@
-"""Files at the edge: JSON instances and solutions (PROBLEM.md), TSPLIB ``.tsp`` tasks.
+"""Files at the edge: JSON instances and solutions (docs/PROBLEM.md), TSPLIB ``.tsp`` tasks.
 
 Readers turn bytes into a raw dict, then into validated types; every failure is one
 :class:`~mrta_opt.errors.InputError` that names the file, the field and the value. Writers are
@@ -117,7 +117,7 @@ def _json_default(o: Any) -> Any:
 
 
 def instance_from_dict(raw: Any, source: str | None = None) -> Instance:
-    """Validate a raw instance dict (PROBLEM.md's schema) into an :class:`Instance`.
+    """Validate a raw instance dict (docs/PROBLEM.md's schema) into an :class:`Instance`.
 
     Extra keys are kept: a list of ``N_t`` numbers becomes a per-task attribute (the fire
     scenario's ``size`` and ``health``), anything else goes to ``Instance.extra``.
@@ -176,7 +176,7 @@ def instance_to_dict(instance: Instance) -> dict[str, Any]:
 
 
 def read_instance(path: str | os.PathLike[str]) -> Instance:
-    """Read an instance file: JSON per PROBLEM.md, or TSPLIB for a ``.tsp`` suffix."""
+    """Read an instance file: JSON per docs/PROBLEM.md, or TSPLIB for a ``.tsp`` suffix."""
     if str(path).lower().endswith(".tsp"):
         return read_tsplib(path)
     return instance_from_dict(read_json(path), str(path))
@@ -227,7 +227,7 @@ def solution_from_dict(raw: Any, instance: Instance | None = None,
 
 
 def read_solution(path: str | os.PathLike[str], instance: Instance | None = None) -> Solution:
-    """Read a solution file (PROBLEM.md); unknown keys are ignored."""
+    """Read a solution file (docs/PROBLEM.md); unknown keys are ignored."""
     return solution_from_dict(read_json(path), instance, str(path))
 
 

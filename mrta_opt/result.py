@@ -101,7 +101,7 @@ class Result:
         return rec
 
     def to_solution_dict(self, instance_name: str) -> dict[str, Any]:
-        """The solution file's content, per PROBLEM.md."""
+        """The solution file's content, per docs/PROBLEM.md."""
         return {
             "instance": instance_name,
             "method": self.method,

@@ -35,7 +35,7 @@ def from_highs(model_status: str, primal_solution_valid: bool) -> Status:
     """Map a HiGHS model status (its ``modelStatusToString`` text) into :class:`Status`.
 
     HiGHS reports ``Time limit reached`` both with and without an incumbent; cvxpy maps both to
-    ``user_limit`` and then hands back an all-zero vector (RELIABILITY.md section 1), so the
+    ``user_limit`` and then hands back an all-zero vector (docs/RELIABILITY.md section 1), so the
     primal solution status decides. Unknown texts map to ``no_solution`` unless a valid primal
     solution exists, which the caller then re-checks independently.
     """

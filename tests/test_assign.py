@@ -29,7 +29,7 @@ def test_assignment_is_optimal_against_scipy(n, m, seed):
 
 
 def test_small_fractional_costs_not_truncated():
-    """Costs in [0, 2) would be truncated to 0/1 by a float cast (RELIABILITY.md section 2);
+    """Costs in [0, 2) would be truncated to 0/1 by a float cast (docs/RELIABILITY.md section 2);
     the scaled rounding keeps the optimum."""
     cost = np.array([[0.4, 1.9], [0.5, 1.2]])
     mate = assign_robots(cost)

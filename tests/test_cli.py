@@ -1,4 +1,4 @@
-"""The command line: PROBLEM.md's generate / solve / evaluate / plot contract and exit codes."""
+"""The command line: docs/PROBLEM.md's generate / solve / evaluate / plot contract, exit codes."""
 
 from __future__ import annotations
 

@@ -21,7 +21,7 @@ def test_other_seed_other_instance() -> None:
 
 
 def test_robots_drawn_first_then_tasks_in_the_box() -> None:
-    """PROBLEM.md: robots first, then tasks, uniform on [0, box]^2 from default_rng(seed)."""
+    """docs/PROBLEM.md: robots first, then tasks, uniform on [0, box]^2 from default_rng(seed)."""
     rng = np.random.default_rng(4)
     robots = rng.uniform(0, 100, size=(3, 2))
     tasks = rng.uniform(0, 100, size=(9, 2))

@@ -122,7 +122,7 @@ def test_huge_coordinates_do_not_overflow_silently() -> None:
 @pytest.mark.parametrize(("n_t", "n_a", "cap"), [(20, 4, 8), (50, 8, 10), (100, 10, 15),
                                                  (200, 15, 20), (200, 25, 12), (1, 3, 1)])
 def test_default_cap(n_t: int, n_a: int, cap: int) -> None:
-    """PROBLEM.md's default L_t = ceil(1.5 N_t / N_a), at least 1."""
+    """docs/PROBLEM.md's default L_t = ceil(1.5 N_t / N_a), at least 1."""
     assert default_cap(n_t, n_a) == cap
 
 

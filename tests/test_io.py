@@ -1,4 +1,4 @@
-"""Instance and solution files: PROBLEM.md's JSON, TSPLIB tasks, atomic writes, one error type."""
+"""Instance and solution files: docs/PROBLEM.md's JSON, TSPLIB, atomic writes, one error type."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ def _write(tmp_path: Path, content: str | bytes, name: str = "inst.json") -> Pat
 
 
 def test_reads_the_problem_md_example(tmp_path: Path) -> None:
-    """The example instance of PROBLEM.md reads as written."""
+    """The example instance of docs/PROBLEM.md reads as written."""
     inst = read_instance(_write(tmp_path, json.dumps(GOOD)))
     assert inst.name == "case1-seed0"
     assert inst.n_robots == 2 and inst.n_tasks == 3
@@ -102,7 +102,7 @@ def test_missing_file(tmp_path: Path) -> None:
 
 
 def test_solution_round_trip(tmp_path: Path) -> None:
-    """A written solution reads back with the same routes; the file has PROBLEM.md's keys."""
+    """A written solution reads back with the same routes; the file has docs/PROBLEM.md's keys."""
     inst = instance_from_dict(GOOD)
     res = Result("nearest", Status.FEASIBLE, Solution([[2, 0], [1]]), cost=1.0, makespan=1.0,
                  runtime_s=0.1, seed=0)

@@ -2,7 +2,7 @@
 
 HiGHS starts one global task scheduler per process, sized by the ``threads`` option of the first
 solve; a later solve asking for another size fails with "Option 'threads' is set to 1 but the
-scheduler has already been initialized to use 2 threads" (RELIABILITY.md section 1). So the
+scheduler has already been initialized to use 2 threads" (docs/RELIABILITY.md section 1). So the
 thread count is remembered here and the scheduler is reset, once, only when a different count is
 asked for.
 """

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from ..instance import Instance
 from ..result import Result
+from ..seeds import HIGHS_SEED_LIMIT, native_seed
 from ..solution import Solution
 from ..status import Status, from_highs
 from ._highs import no_banner, parse_options, threads_for, unit_scale
@@ -90,7 +91,8 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
     if instance.max_tasks_per_robot is not None:
         constraints.append(cp.sum(x, axis=1) <= cap)
     prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(c * scale, x))), constraints)
-    highs_options: dict[str, Any] = {"mip_rel_gap": opts.mip_rel_gap, "random_seed": seed,
+    highs_options: dict[str, Any] = {"mip_rel_gap": opts.mip_rel_gap,
+                                     "random_seed": native_seed(seed, HIGHS_SEED_LIMIT),
                                      "threads": threads_for(opts.threads)}
     if time_limit is not None:
         highs_options["time_limit"] = float(time_limit)
@@ -111,7 +113,7 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
     # cvxpy's HiGHS interface puts the HighsInfo object here (typed as a dict in cvxpy)
     stats: Any = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
     # cvxpy reports "user_limit" with an all-zero x when no incumbent exists: trust HiGHS's own
-    # primal solution status, then check the vector ourselves (RELIABILITY.md section 1)
+    # primal solution status, then check the vector ourselves (docs/RELIABILITY.md section 1)
     valid = (solver_error is None and stats is not None
              and int(getattr(stats, "primal_solution_status", 0)) == 2)
     text = {"optimal": "Optimal", "infeasible": "Infeasible"}.get(str(prob.status),

@@ -1,4 +1,4 @@
-"""Method ``milp``: the routing optimum of PROBLEM.md as a branch-and-cut loop on HiGHS.
+"""Method ``milp``: the routing optimum of docs/PROBLEM.md as a branch-and-cut loop on HiGHS.
 
 Formulation (two-index, all depots merged for the cuts)
 --------------------------------------------------------

@@ -3,7 +3,7 @@
 Chromosome (Fig. 2): two parts. ``CA`` holds ``N_a`` counts, ``CA_i`` tasks for robot ``i``, each
 in ``[0, L_t]`` and summing to ``N_t``. ``CT`` is a permutation of all ``N_t`` tasks, cut into
 consecutive runs of lengths ``CA_1, CA_2, ...``: robot ``i`` visits its run in order. Fitness is
-the total route length (min-sum, PROBLEM.md).
+the total route length (min-sum, docs/PROBLEM.md).
 
 Each crossover and each mutation acts on one part only, on ``CA`` with a fixed probability
 ``ca_probability`` and on ``CT`` otherwise; the other part is copied from the (first) parent.

@@ -279,8 +279,8 @@ def calibrate(
     """Run the route GA per task count and seed, and fit the stopping polynomial.
 
     For each task count ``n`` and seed, a random single-robot instance (robot then tasks uniform
-    in ``[0, box]^2``, as in PROBLEM.md) is solved for ``max_iterations`` generations and the last
-    generation that improved the best cost is recorded. The point fitted for ``n`` is the
+    in ``[0, box]^2``, as in docs/PROBLEM.md) is solved for ``max_iterations`` generations and the
+    last generation that improved the best cost is recorded. The point fitted for ``n`` is the
     ``quantile`` of those generations over the seeds, times ``margin``: the paper fits "the
     iteration when there is no more change"; a high quantile and a margin make the rule safe for
     unseen instances (the distribution has a long tail: most runs settle early, a few improve

@@ -1,4 +1,4 @@
-"""The policy: event-driven greedy dispatch, a one-bidder market (design MMP.md section 2).
+"""The policy: event-driven greedy dispatch, a one-bidder market (docs/MMP.md section 2).
 
 Whenever a robot is free (the lowest clock; ties to the lowest index) it bids ``w . phi(r, k)`` on
 every open task it may take and takes the best (ties to the lowest task index). It then travels

@@ -1,4 +1,4 @@
-"""Evaluation in the spirit of the paper's Tables 4 and 5 (design MMP.md section 4).
+"""Evaluation in the spirit of the paper's Tables 4 and 5 (docs/MMP.md section 4).
 
 Three kinds of numbers, kept apart:
 
@@ -13,8 +13,8 @@ Three kinds of numbers, kept apart:
   robot as in the expert's own rollout.
 
 The cases are the paper's Table 1 sizes (``mrta_opt.generate.PAPER_CASES``: 20x4, 50x8,
-100x10, 200x15, 200x25), not the (100, 12) and (150, 20) of the design's section 4, so the
-tables line up column for column with the paper's Tables 4 and 5.
+100x10, 200x15, 200x25), not the (100, 12) and (150, 20) first planned (docs/MMP.md section 4),
+so the tables line up column for column with the paper's Tables 4 and 5.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Features of a (robot position, open building) pair, each in [0, 1] (design MMP.md section 1).
+"""Features of a (robot position, open building) pair, each in [0, 1] (docs/MMP.md section 1).
 
 ``phi(r, k) = [-|p_r - x_k| / D, size_k / 500, health_k / 100]`` with ``D`` the arena diagonal.
 The travel cost enters as the feature ``-distance`` (Duvallet's ``profit = reward - cost + bias``),

@@ -1,4 +1,4 @@
-"""Scoring a fire mission from its routes alone (design MMP.md section 4, the Table 5 analogue).
+"""Scoring a fire mission from its routes alone (docs/MMP.md section 4, the Table 5 analogue).
 
 Recomputed from the routes and the instance, without the dispatcher's own clocks, so the numbers
 reported for any method (MMP, clustered MMP, the expert, a GA's routes) mean the same thing.

@@ -1,4 +1,4 @@
-"""Maximum margin planning, teacher-forced subgradient form (design MMP.md section 3).
+"""Maximum margin planning, teacher-forced subgradient form (docs/MMP.md section 3).
 
 Reward form throughout (Ratliff et al. 2006; Duvallet & Stentz 2010): the planner maximises
 ``w . F mu``; the margin constraint is ``w . F_i mu_i >= w . F_i mu + l_i . mu``; loss-augmented

@@ -3,8 +3,9 @@
 Robots and buildings are i.i.d. uniform in a square arena (100 x 100 m by default); each building
 (task) has a ``size`` in m^2 and a ``health`` in percent, stored as per-task attributes of the
 :class:`~mrta_opt.instance.Instance`, so the instance JSON carries them as the extra per-task keys
-of PROBLEM.md. The time model used to score a mission (speed, service time, health decay) travels
-with the instance under the extra key ``"fire"``, so ``solve`` on a JSON file needs nothing else.
+of docs/PROBLEM.md. The time model used to score a mission (speed, service time, health
+decay) travels with the instance under the extra key ``"fire"``, so ``solve`` on a JSON file
+needs nothing else.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ def _positive(name: str, value: Any) -> float:
 
 @dataclass(frozen=True)
 class FireModel:
-    """The fire scenario's time and value model (design MMP.md section 1).
+    """The fire scenario's time and value model (docs/MMP.md section 1).
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """``python -m mrta_opt train-mmp``: train the MMP weights on expert demonstrations and save them.
 
-The defaults follow design MMP.md section 3: 10 noise-free demonstrations of 20 buildings and
+The defaults follow docs/MMP.md section 3: 10 noise-free demonstrations of 20 buildings and
 4 robots (200 decisions), the estimator's default settings; the result goes to
 ``models/mmp_weights.json``, which the ``mmp`` and ``clustered-mmp`` methods load by default.
 Training is deterministic: the same arguments write the same file.

@@ -8,7 +8,7 @@ the clusters to the robots by the pipeline's linear assignment
 lets every robot serve its own cluster in greedy priority order; the robots never compete, so
 they are advanced in lockstep in one batched loop (:func:`~.dispatch.plan_partitioned`).
 
-Departure from design MMP.md section 5, on purpose: the robot-to-cluster cost is the pipeline's
+On purpose (docs/MMP.md section 5): the robot-to-cluster cost is the pipeline's
 (distance from the robot to the nearest task of the cluster), not the distance to the centroid,
 so clustered MMP and clustered GA share one partition-and-assign stage, as the paper says
 ("clustering time and assigning time are identical to GA with clustering").
