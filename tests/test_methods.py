@@ -92,3 +92,31 @@ def test_warm_start_is_refused_by_methods_that_ignore_it(tiny: Instance, method:
     start = solve(tiny, "nearest").solution
     with pytest.raises(InputError, match="does not use one"):
         solve(tiny, method, warm_start=start)
+
+
+#: Short limits, so that every method finishes in a moment on the tiny instance.
+QUICK = {"ga": {"time_limit": 0.3}, "ortools": {"time_limit": 0.3},
+         "milp": {"time_limit": 5.0}}
+
+
+@pytest.mark.parametrize("method", sorted(available_methods()))
+@pytest.mark.parametrize("seed", [2**31, 2**32, 2**64 + 7])
+def test_every_seed_solve_accepts_works_in_every_method(tiny: Instance, method: str,
+                                                        seed: int) -> None:
+    """A seed past scikit-learn's (2**32) or HiGHS' (2**31) range is folded into it: every
+    method gives a checked solution."""
+    if method in ("mmp", "clustered-mmp"):
+        from mrta_opt.imitation.scenario import fire_instance
+
+        tiny = fire_instance(8, 2, 0)  # the dispatchers need the fire attributes
+    res = solve(tiny, method, seed=seed, **QUICK.get(method, {}))
+    assert res.checked and res.status.has_solution and res.seed == seed
+
+
+def test_native_seed_keeps_small_seeds_and_mixes_large_ones() -> None:
+    """Seeds in range pass unchanged (old results stay); larger ones do not wrap to small ones."""
+    from mrta_opt.seeds import SKLEARN_SEED_LIMIT, native_seed
+
+    assert native_seed(12345, SKLEARN_SEED_LIMIT) == 12345
+    folded = {native_seed(SKLEARN_SEED_LIMIT + k, SKLEARN_SEED_LIMIT) for k in range(50)}
+    assert len(folded) == 50 and folded.isdisjoint(range(50))
