@@ -143,6 +143,7 @@ class Instance:
         if not isinstance(name, str):
             raise InputError("name", f"is {name!r}; expected a string")
         n_a, n_t = len(r), len(t)
+        _check_cost_is_finite(r, t, n_t + (n_a if return_to_start else 0))
         if n_a == 0 and n_t > 0:
             raise InfeasibleInstanceError("robots", f"is empty but there are {n_t} tasks")
         if cap is not None and n_a * cap < n_t:
@@ -216,6 +217,36 @@ class Instance:
             f"max_tasks_per_robot={self.max_tasks_per_robot}, "
             f"return_to_start={self.return_to_start})"
         )
+
+
+#: Head room below the float64 limit for the worst total cost: solvers and checks add, scale
+#: and compare costs (a relative tolerance, a gap), and none of that may overflow either.
+_COST_HEADROOM = 2.0**-10
+
+
+def _check_cost_is_finite(r: NDArray[np.float64], t: NDArray[np.float64], legs: int) -> None:
+    """Refuse coordinates on which some route set's total cost would overflow float64.
+
+    Every leg is at most the diagonal of the points' bounding box, and a route set has at most
+    ``legs`` of them (``N_t``, plus ``N_a`` closing legs when routes return), so ``legs *
+    diagonal`` bounds every total cost. Each leg can be finite while the sum is not: evaluate()
+    then raised OverflowError, or a method reported ``cost inf``.
+    """
+    if legs == 0 or len(r) + len(t) < 2:
+        return
+    pts = np.vstack([r, t])
+    with np.errstate(over="ignore"):
+        span = pts.max(axis=0) - pts.min(axis=0)  # inf when the difference itself overflows
+        diagonal = math.hypot(float(span[0]), float(span[1]))
+        worst = diagonal * legs
+    if not worst <= _FLOAT_MAX * _COST_HEADROOM:
+        size = f"{worst:.3g}" if math.isfinite(worst) else f"more than {_FLOAT_MAX:.3g}"
+        across = f"{diagonal:.3g}" if math.isfinite(diagonal) else f"more than {_FLOAT_MAX:.3g}"
+        raise InputError(
+            "tasks", f"with the robots, the coordinates span {across} (the bounding box's "
+                     f"diagonal), so a route set of {legs} legs could cost {size}, beyond what "
+                     f"float64 holds safely ({_FLOAT_MAX * _COST_HEADROOM:.3g}); rescale the "
+                     "coordinates")
 
 
 def _dist(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -114,9 +114,29 @@ def test_huge_coordinates_do_not_overflow_silently() -> None:
     """Distances of coordinates near the float limit are either finite or rejected."""
     inst = Instance([[0.0, 0.0]], [[1e300, 1e300]])
     assert np.isfinite(inst.robot_task).all()
-    inst2 = Instance([[-1.7e308, 0.0]], [[1.7e308, 0.0]])
-    with pytest.raises(InputError, match="non-finite distance"):
-        _ = inst2.robot_task
+    with pytest.raises(InputError, match="rescale the coordinates") as info:
+        Instance([[-1.7e308, 0.0]], [[1.7e308, 0.0]])  # the difference itself overflows
+    assert info.value.field == "tasks"
+
+
+@pytest.mark.parametrize("closed", [False, True])
+@pytest.mark.parametrize("n_robots", [1, 2])
+def test_finite_legs_with_an_infinite_total_are_refused(n_robots: int, closed: bool) -> None:
+    """Each leg below the float limit but their sum above it: refused when the instance is
+    built, naming the field and the numbers, never a cost of inf or an OverflowError later."""
+    with pytest.raises(InputError, match=r"could cost .*e\+308.*rescale") as info:
+        Instance([[0, 0]] * n_robots, [[1e308, 0], [0, 1e308]], max_tasks_per_robot=None,
+                 return_to_start=closed)
+    assert info.value.field == "tasks"
+
+
+def test_every_cost_of_an_accepted_instance_is_finite() -> None:
+    """Near the limit, an accepted instance evaluates every route set to a finite cost."""
+    from mrta_opt import Solution, evaluate
+
+    inst = Instance([[0, 0], [0, 0]], [[1e304, 0], [0, 1e304]], return_to_start=True)
+    for routes in ([[0, 1], []], [[1, 0], []], [[0], [1]]):
+        assert math.isfinite(evaluate(inst, Solution(routes)).cost)
 
 
 @pytest.mark.parametrize(("n_t", "n_a", "cap"), [(20, 4, 8), (50, 8, 10), (100, 10, 15),
