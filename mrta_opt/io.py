@@ -12,7 +12,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,7 @@ from .solution import Solution
 __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
+    "check_output_path",
     "instance_from_dict",
     "instance_to_dict",
     "read_instance",
@@ -41,8 +42,33 @@ __all__ = [
 _INSTANCE_KEYS = ("name", "robots", "tasks", "max_tasks_per_robot", "return_to_start")
 
 
+def _umask() -> int:
+    """The process's umask, read without changing it where the platform allows."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    # elsewhere the only way to read it is to set it; put it straight back
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _write_target(path: str | os.PathLike[str]) -> Path:
+    """The file a write to ``path`` lands in: a symlink's target, not the link itself."""
+    p = Path(path)
+    return Path(os.path.realpath(p)) if p.is_symlink() else p
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``.
+
+    The file gets the permissions ``open()`` would give it: an existing file keeps its mode, and
+    a new one gets ``0o666`` less the umask. A bare :func:`tempfile.mkstemp` file is ``0o600``,
+    and that mode survived the rename. An output that is a symlink is written through to its
+    target, and the link stays.
 
     Raises
     ------
@@ -50,24 +76,84 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         When ``path`` cannot be written (a folder, no permission, no such parent): an output
         path is an argument like any other, so it gets the one-line error, not a traceback.
     """
-    path = Path(path)
+    shown = str(path)
+    path = _write_target(path)
     try:
+        mode = path.stat().st_mode & 0o7777 if path.is_file() else 0o666 & ~_umask()
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as e:
-        raise InputError("output", f"{str(path)!r} cannot be written ({e.strerror})") from None
+        raise InputError("output", f"{shown!r} cannot be written ({e.strerror})") from None
     try:
         with os.fdopen(fd, "wb") as f:
+            os.fchmod(f.fileno(), mode)
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except OSError as e:
         Path(tmp).unlink(missing_ok=True)
-        raise InputError("output", f"{str(path)!r} cannot be written ({e.strerror})") from None
+        raise InputError("output", f"{shown!r} cannot be written ({e.strerror})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def check_output_path(path: str | os.PathLike[str],
+                      inputs: Sequence[str | os.PathLike[str] | None] = (),
+                      field: str = "output", *, create_folders: bool = True) -> None:
+    """Check, before a long run, that a result can be written to ``path``.
+
+    Parameters
+    ----------
+    path
+        The output file. A symlink is judged by its target, which is what gets written.
+    inputs
+        Files the run reads (``None`` entries are skipped); the output may not be one of them.
+    field
+        The name the error gives the path (``"output"``, ``"write_model"``).
+    create_folders
+        Whether the writer creates missing folders (:func:`atomic_write_bytes` does; HiGHS'
+        model writer does not, so a missing folder is an error then).
+
+    Raises
+    ------
+    InputError
+        When ``path`` is a folder, is one of ``inputs``, is a read-only file, or lies in a
+        folder this process cannot write to (or below a plain file).
+    """
+    shown = str(path)
+    target = _write_target(path)
+    if target.is_dir():
+        raise InputError(field, f"{shown!r} is a folder; expected a file name")
+    for src in inputs:
+        if src is not None and _same_file(target, Path(src)):
+            raise InputError(field, f"{shown!r} is the input file {str(src)!r}; writing it would "
+                                    "replace the input")
+    if target.exists() and not os.access(target, os.W_OK):
+        raise InputError(field, f"{shown!r} cannot be written (it is read-only)")
+    folder = target.parent
+    if not create_folders and not folder.is_dir():
+        raise InputError(field, f"{shown!r} cannot be written (no folder {str(folder)!r})")
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent  # the writer creates missing folders below this one
+    if not folder.is_dir():
+        raise InputError(field, f"{shown!r} cannot be written ({str(folder)!r} is a file, not a "
+                                "folder)")
+    try:
+        # the one sure test of a folder's permissions (ACLs, read-only mounts, root or not)
+        fd, probe = tempfile.mkstemp(prefix=".mrta-opt-probe.", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise InputError(field, f"{shown!r} cannot be written ({e.strerror})") from None
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist (yet)
+        return os.path.realpath(a) == os.path.realpath(b)
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
@@ -98,6 +184,13 @@ def read_json(path: str | os.PathLike[str]) -> Any:
         return json.loads(text, parse_constant=_reject_constant)
     except ValueError as e:
         raise InputError("file", f"is not valid JSON ({e})", src) from None
+    except RecursionError:
+        raise InputError("file", _TOO_DEEP, src) from None
+
+
+#: Instances and solutions nest three deep; JSON far deeper than that is no file of ours, and
+#: Python's reader (and every recursive walk after it) would end in a RecursionError.
+_TOO_DEEP = "nests arrays or objects too deeply to be read (an instance or solution nests 3 deep)"
 
 
 def write_json(path: str | os.PathLike[str], obj: Any) -> None:
@@ -179,7 +272,11 @@ def read_instance(path: str | os.PathLike[str]) -> Instance:
     """Read an instance file: JSON per docs/PROBLEM.md, or TSPLIB for a ``.tsp`` suffix."""
     if str(path).lower().endswith(".tsp"):
         return read_tsplib(path)
-    return instance_from_dict(read_json(path), str(path))
+    raw = read_json(path)
+    try:
+        return instance_from_dict(raw, str(path))
+    except RecursionError:  # parsed, but too deep for a repr in a message or a later walk
+        raise InputError("file", _TOO_DEEP, str(path)) from None
 
 
 def write_instance(instance: Instance, path: str | os.PathLike[str]) -> None:
@@ -228,7 +325,11 @@ def solution_from_dict(raw: Any, instance: Instance | None = None,
 
 def read_solution(path: str | os.PathLike[str], instance: Instance | None = None) -> Solution:
     """Read a solution file (docs/PROBLEM.md); unknown keys are ignored."""
-    return solution_from_dict(read_json(path), instance, str(path))
+    raw = read_json(path)
+    try:
+        return solution_from_dict(raw, instance, str(path))
+    except RecursionError:
+        raise InputError("file", _TOO_DEEP, str(path)) from None
 
 
 def write_solution(result: Result, instance: Instance, path: str | os.PathLike[str]) -> None:
@@ -247,6 +348,27 @@ def _finite(obj: Any) -> Any:
     return obj
 
 
+def _check_node_ids(text: str, src: str) -> None:
+    """Refuse a NODE_COORD_SECTION whose node ids repeat (vrplib drops the ids silently)."""
+    seen: dict[str, int] = {}
+    inside = False
+    for number, line in enumerate(text.splitlines(), start=1):
+        words = line.split()
+        if not words:
+            continue
+        if words[0].upper().startswith("NODE_COORD_SECTION"):
+            inside = True
+            continue
+        if not inside:
+            continue
+        if words[0].upper() == "EOF" or words[0].upper().endswith("_SECTION"):
+            break
+        if words[0] in seen:
+            raise InputError("NODE_COORD_SECTION", f"node id {words[0]} is repeated (lines "
+                                                   f"{seen[words[0]]} and {number})", src)
+        seen[words[0]] = number
+
+
 def read_tsplib(
     path: str | os.PathLike[str],
     robots: Any = None,
@@ -256,6 +378,11 @@ def read_tsplib(
     return_to_start: bool = False,
 ) -> Instance:
     """Read a TSPLIB ``.tsp`` file's NODE_COORD_SECTION as tasks (with the ``vrplib`` package).
+
+    Only ``EDGE_WEIGHT_TYPE : EUC_2D`` is read. Its distances are the exact float64 Euclidean
+    ones of docs/PROBLEM.md, not TSPLIB's rounded ``nint``, so TSPLIB's published optima are
+    not comparable to mrta_opt's costs. Other types (GEO, ATT, CEIL_2D, EXPLICIT, ...) and
+    repeated node ids are refused.
 
     Parameters
     ----------
@@ -272,13 +399,14 @@ def read_tsplib(
     import vrplib
 
     src = str(path)
-    data = Path(path).read_bytes() if Path(path).exists() else None
-    if data is None:
-        raise InputError("file", "cannot be read (no such file)", src)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as e:  # no such file, a folder named x.tsp, no permission
+        raise InputError("file", f"cannot be read ({e.strerror})", src) from None
     if not data.strip():
         raise InputError("file", "is empty", src)
     try:
-        data.decode("utf-8")
+        text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise InputError("file", f"is not UTF-8 (byte at {e.start})", src) from None
     try:
@@ -294,9 +422,23 @@ def read_tsplib(
     except (TypeError, ValueError):
         raise InputError("NODE_COORD_SECTION", "has non-numeric coordinates", src) from None
     dim = raw.get("dimension")
-    if dim is not None and int(dim) != len(pts):
-        raise InputError("DIMENSION", f"is {dim} but NODE_COORD_SECTION has {len(pts)} nodes",
-                         src)
+    if dim is not None:
+        try:
+            dim = int(dim)
+        except (TypeError, ValueError):
+            raise InputError("DIMENSION", f"is {dim!r}; expected a whole number", src) from None
+        if dim != len(pts):
+            raise InputError("DIMENSION", f"is {dim} but NODE_COORD_SECTION has {len(pts)} nodes",
+                             src)
+    kind = raw.get("edge_weight_type")
+    if kind is None:
+        raise InputError("EDGE_WEIGHT_TYPE", "is missing; expected EUC_2D", src)
+    if str(kind).strip().upper() != "EUC_2D":
+        # GEO (latitude/longitude), ATT (pseudo-Euclidean), CEIL_2D, EXPLICIT matrices...: each
+        # prices a leg differently, and reading their numbers as plain coordinates is wrong
+        raise InputError("EDGE_WEIGHT_TYPE", f"is {kind!r}; only EUC_2D is supported (Euclidean "
+                                             "distances on the coordinates)", src)
+    _check_node_ids(text, src)
     try:
         if robots is None:
             if len(pts) == 0:

@@ -12,6 +12,7 @@ import pytest
 from mrta_opt import InputError, Result, Solution, Status, paper_case
 from mrta_opt.io import (
     atomic_write_text,
+    check_output_path,
     instance_from_dict,
     read_instance,
     read_solution,
@@ -207,6 +208,11 @@ def test_tsplib_with_separate_robots(tmp_path: Path) -> None:
         (TSP.replace("DIMENSION : 4", "DIMENSION : 5"), "DIMENSION"),
         (TSP.replace("3 6 8", "3 nan 8"), "non-finite"),
         ("NAME : x\nTYPE : TSP\nEOF\n", "NODE_COORD_SECTION"),
+        (TSP.replace("DIMENSION : 4", "DIMENSION : five"), "DIMENSION: is 'five'"),
+        (TSP.replace("3 6 8", "2 6 8"), "node id 2 is repeated"),
+        (TSP.replace("EDGE_WEIGHT_TYPE : EUC_2D\n", ""), "EDGE_WEIGHT_TYPE: is missing"),
+        *[(TSP.replace("EUC_2D", kind), f"EDGE_WEIGHT_TYPE: is '{kind}'; only EUC_2D")
+          for kind in ("GEO", "ATT", "CEIL_2D", "EXPLICIT")],
     ],
 )
 def test_malformed_tsplib(tmp_path: Path, content: str, fragment: str) -> None:
@@ -215,3 +221,88 @@ def test_malformed_tsplib(tmp_path: Path, content: str, fragment: str) -> None:
     with pytest.raises(InputError) as info:
         read_tsplib(p)
     assert fragment in str(info.value) and str(p) in str(info.value)
+
+
+def test_a_folder_named_like_a_tsplib_file_is_an_input_error(tmp_path: Path) -> None:
+    """A directory called x.tsp is "cannot be read", naming the file, not IsADirectoryError."""
+    (tmp_path / "x.tsp").mkdir()
+    with pytest.raises(InputError, match="cannot be read") as info:
+        read_instance(tmp_path / "x.tsp")
+    assert info.value.field == "file" and "x.tsp" in str(info.value)
+
+
+@pytest.mark.parametrize("depth", [990, 100_000])
+@pytest.mark.parametrize("where", ["top", "robots", "routes"])
+def test_json_nested_far_too_deep_is_an_input_error(tmp_path: Path, where: str,
+                                                    depth: int) -> None:
+    """Arrays nested 100,000 deep (or 990, which Python can still parse) are an InputError
+    naming the file, for instances and for solutions, never a RecursionError traceback."""
+    deep = "[" * depth + "]" * depth
+    text = {"top": deep, "robots": '{"robots": ' + deep + ', "tasks": []}',
+            "routes": '{"routes": ' + deep + "}"}[where]
+    p = _write(tmp_path, text)
+    with pytest.raises(InputError) as info:
+        if where == "routes":
+            read_solution(p, paper_case(1))
+        else:
+            read_instance(p)
+    assert str(p) in str(info.value)
+    if depth == 100_000:
+        assert info.value.field == "file" and "too deeply" in str(info.value)
+
+
+def test_written_files_get_the_mode_open_would_give(tmp_path: Path) -> None:
+    """A new file is 0o666 less the umask (not mkstemp's 0o600); an existing file keeps its
+    mode, as open() would leave it."""
+    old = os.umask(0o027)
+    try:
+        atomic_write_text(tmp_path / "new.json", "{}\n")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "new.json").stat().st_mode & 0o777 == 0o640
+    kept = tmp_path / "kept.json"
+    kept.write_text("old")
+    kept.chmod(0o644)
+    write_instance(paper_case(1), kept)
+    assert kept.stat().st_mode & 0o777 == 0o644 and "case1" in kept.read_text()
+
+
+def test_a_symlinked_output_is_written_through(tmp_path: Path) -> None:
+    """Writing to a symlink replaces its target's content; the link stays a link."""
+    target = tmp_path / "real.json"
+    target.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    atomic_write_text(link, "new\n")
+    assert link.is_symlink() and target.read_text() == "new\n"
+    dangling = tmp_path / "dangling.json"
+    dangling.symlink_to(tmp_path / "later.json")
+    atomic_write_text(dangling, "x\n")
+    assert dangling.is_symlink() and (tmp_path / "later.json").read_text() == "x\n"
+
+
+def test_check_output_path_refuses_what_cannot_be_written(tmp_path: Path) -> None:
+    """Before a long run: a folder, the input itself (also through a link), a read-only file
+    and a path below a plain file are refused, each naming the path; a new file in a new
+    folder is fine (the writer makes the folder), unless the writer cannot make folders."""
+    inp = _write(tmp_path, json.dumps(GOOD))
+    (tmp_path / "d").mkdir()
+    link = tmp_path / "link.json"
+    link.symlink_to(inp)
+    check_output_path(tmp_path / "new" / "out.json", inputs=[inp, None])
+    cases = [(tmp_path / "d", "is a folder"), (inp, "is the input file"),
+             (link, "is the input file"), (inp / "x.json", "is a file, not a folder")]
+    ro = tmp_path / "ro.json"
+    ro.write_text("x")
+    ro.chmod(0o444)
+    if not os.access(ro, os.W_OK):  # root may write anything
+        cases.append((ro, "read-only"))
+    for path, fragment in cases:
+        with pytest.raises(InputError, match=fragment) as info:
+            check_output_path(path, inputs=[inp])
+        assert info.value.field == "output" and str(path) in str(info.value)
+    with pytest.raises(InputError, match="no folder") as info:
+        check_output_path(tmp_path / "missing" / "m.lp", field="write_model",
+                          create_folders=False)
+    assert info.value.field == "write_model"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d", "inst.json", "link.json", "ro.json"]
