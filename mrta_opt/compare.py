@@ -92,12 +92,17 @@ class RunConfig:
     hang_grace_s: float = 60.0
 
     def __post_init__(self) -> None:
+        for name in ("cases", "seeds", "methods"):
+            v = getattr(self, name)
+            if isinstance(v, str) or not isinstance(v, tuple | list):
+                raise InputError(name, f"is {v!r:.60}; expected a tuple")
         for c in self.cases:
-            if c not in PAPER_CASES:
+            if isinstance(c, bool) or not isinstance(c, int) or c not in PAPER_CASES:
                 raise InputError("cases", f"has {c!r}; expected numbers from {sorted(PAPER_CASES)}")
         if not self.cases:
             raise InputError("cases", "is empty")
-        if not self.seeds or any(s < 0 for s in self.seeds):
+        if not self.seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0
+                                 for s in self.seeds):
             raise InputError("seeds", f"is {list(self.seeds)}; expected whole numbers >= 0")
         have = set(available_methods())
         for m in self.methods:
@@ -109,6 +114,14 @@ class RunConfig:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise InputError(name, f"is {v!r}; expected a positive number of seconds")
+        r = self.ga_restart_after
+        if r is not None and (isinstance(r, bool) or not isinstance(r, int) or r < 1):
+            raise InputError("ga_restart_after", f"is {r!r}; expected a whole number >= 1 or None")
+        for name, low in (("hang_factor", 1.0), ("hang_grace_s", 0.0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v)
+                                           and v >= low):
+                raise InputError(name, f"is {v!r}; expected a number >= {low:g}")
 
     @classmethod
     def quick(cls) -> RunConfig:

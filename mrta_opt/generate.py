@@ -74,7 +74,8 @@ def paper_case(
     return_to_start: bool = False,
 ) -> Instance:
     """The paper's Table 1 case ``case`` (1-5), named ``"case{case}-seed{seed}"``."""
-    if case not in PAPER_CASES:
+    # an int first: a list or a dict as case is unhashable, and "in" would raise TypeError
+    if isinstance(case, bool) or not isinstance(case, int | np.integer) or case not in PAPER_CASES:
         raise InputError("case", f"is {case!r}; expected one of {sorted(PAPER_CASES)}")
     n_t, n_a = PAPER_CASES[case]
     return uniform(n_t, n_a, seed, box=box, max_tasks_per_robot=max_tasks_per_robot,

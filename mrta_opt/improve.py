@@ -105,6 +105,9 @@ def solve_clustered_ls(
     if "moves" in options and isinstance(options["moves"], list):
         options["moves"] = tuple(options["moves"])
     params = LSParams(**options)
+    if ga_options is not None and not isinstance(ga_options, dict):
+        raise InputError("ga_options", f"is {ga_options!r:.60}; expected a dict of clustered-ga "
+                                       "options")
     ga_opts = dict(ga_options or {})
     deadline = None if time_limit is None else t0 + time_limit
 

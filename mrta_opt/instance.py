@@ -152,6 +152,9 @@ class Instance:
                 f"is {cap}: {n_a} robots x {cap} = {n_a * cap} < {n_t} tasks, so no solution "
                 "exists",
             )
+        for label, given in (("attributes", attributes), ("extra", extra)):
+            if given is not None and not isinstance(given, Mapping):
+                raise InputError(label, f"is {given!r:.60}; expected a mapping of names to values")
         attrs: dict[str, NDArray[np.float64]] = {}
         for key, val in (attributes or {}).items():
             try:
@@ -197,6 +200,16 @@ class Instance:
         """Distances between tasks, shape ``(N_t, N_t)``, zero on the diagonal."""
         return _checked(_dist(self.tasks, self.tasks), "task_task")
 
+    @cached_property
+    def extent(self) -> float:
+        """The diagonal of the bounding box of every robot and task: the instance's length
+        scale, for tolerances that must not depend on the units (0 for fewer than 2 points)."""
+        pts = np.vstack([self.robots, self.tasks])
+        if len(pts) < 2:
+            return 0.0
+        span = pts.max(axis=0) - pts.min(axis=0)
+        return float(math.hypot(float(span[0]), float(span[1])))
+
     def with_(self, **changes: Any) -> Instance:
         """Return a copy with some fields replaced (validated again)."""
         fields: dict[str, Any] = {
@@ -208,6 +221,10 @@ class Instance:
             "attributes": self.attributes,
             "extra": self.extra,
         }
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise InputError(unknown[0], f"is not a field of Instance; expected some of "
+                                         f"{sorted(fields)}")
         fields.update(changes)
         return Instance(**fields)
 

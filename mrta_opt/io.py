@@ -76,6 +76,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         When ``path`` cannot be written (a folder, no permission, no such parent): an output
         path is an argument like any other, so it gets the one-line error, not a traceback.
     """
+    _check_path(path, "output")
     shown = str(path)
     path = _write_target(path)
     try:
@@ -122,6 +123,7 @@ def check_output_path(path: str | os.PathLike[str],
         When ``path`` is a folder, is one of ``inputs``, is a read-only file, or lies in a
         folder this process cannot write to (or below a plain file).
     """
+    _check_path(path, field)
     shown = str(path)
     target = _write_target(path)
     if target.is_dir():
@@ -166,8 +168,14 @@ def _reject_constant(name: str) -> float:
     raise ValueError(f"non-standard number {name}")
 
 
+def _check_path(path: Any, field: str = "file") -> None:
+    if not isinstance(path, str | os.PathLike):
+        raise InputError(field, f"is {path!r:.60}; expected a file path")
+
+
 def read_json(path: str | os.PathLike[str]) -> Any:
     """Read a strict JSON file (UTF-8, no NaN/Infinity); errors name the file."""
+    _check_path(path)
     src = str(path)
     try:
         data = Path(path).read_bytes()
@@ -281,6 +289,8 @@ def read_instance(path: str | os.PathLike[str]) -> Instance:
 
 def write_instance(instance: Instance, path: str | os.PathLike[str]) -> None:
     """Write an instance as JSON, atomically."""
+    if not isinstance(instance, Instance):
+        raise InputError("instance", f"is a {type(instance).__name__}; expected an Instance")
     write_json(path, instance_to_dict(instance))
 
 
@@ -334,6 +344,10 @@ def read_solution(path: str | os.PathLike[str], instance: Instance | None = None
 
 def write_solution(result: Result, instance: Instance, path: str | os.PathLike[str]) -> None:
     """Write a result as a solution file, atomically."""
+    if not isinstance(result, Result):
+        raise InputError("result", f"is a {type(result).__name__}; expected a Result")
+    if not isinstance(instance, Instance):
+        raise InputError("instance", f"is a {type(instance).__name__}; expected an Instance")
     write_json(path, _finite(result.to_solution_dict(instance.name)))
 
 
@@ -398,6 +412,7 @@ def read_tsplib(
     """
     import vrplib
 
+    _check_path(path)
     src = str(path)
     try:
         data = Path(path).read_bytes()

@@ -108,6 +108,8 @@ class LSParams:
             t = getattr(self, name)
             if isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 <= t < 1.0:
                 raise InputError(name, f"is {t!r}; expected a number in [0, 1)")
+        if not isinstance(self.moves, tuple | list | str):  # a number would not iterate
+            raise InputError("moves", f"is {self.moves!r:.60}; expected names from {list(MOVES)}")
         bad = [m for m in self.moves if m not in MOVES]
         if bad or isinstance(self.moves, str):
             raise InputError("moves", f"has unknown entries {bad or self.moves!r}; expected "

@@ -68,6 +68,9 @@ def available_methods() -> list[str]:
 
 def get_method(name: str) -> MethodFn:
     """Look a method up by name, importing it on first use."""
+    if not isinstance(name, str):
+        raise InputError("method", f"is {name!r:.60}; expected a method name, one of "
+                                   f"{available_methods()}")
     if name in _LOADED:
         return _LOADED[name]
     if name not in METHODS or not _module_exists(METHODS[name]):

@@ -117,7 +117,9 @@ def solve_ortools(
             raise InputError("solution_limit", f"is {solution_limit!r}; expected a whole "
                                                "number >= 1")
         params.solution_limit = solution_limit
-    params.log_search = bool(log_search)
+    if not isinstance(log_search, bool):
+        raise InputError("log_search", f"is {log_search!r}; expected true or false")
+    params.log_search = log_search
 
     if warm_start is not None:
         routing.CloseModelWithParameters(params)

@@ -7,7 +7,7 @@ any solver, so a solver bug cannot hide behind it.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +32,8 @@ class Solution:
     routes: tuple[tuple[int, ...], ...]
 
     def __init__(self, routes: Sequence[Sequence[int]]) -> None:
+        if isinstance(routes, str | bytes | Mapping) or not isinstance(routes, Iterable):
+            raise InputError("routes", f"is {routes!r:.60}; expected one list of tasks per robot")
         clean: list[tuple[int, ...]] = []
         for i, route in enumerate(routes):
             if isinstance(route, str) or not isinstance(route, Sequence | range):
@@ -108,7 +110,7 @@ def route_length(instance: Instance, robot: int, route: Sequence[int]) -> float:
     return float(total)
 
 
-def evaluate(instance: Instance, solution: Solution) -> Evaluation:
+def evaluate(instance: Instance, solution: Solution | Sequence[Sequence[int]]) -> Evaluation:
     """Check a solution against an instance and compute its cost.
 
     Parameters
@@ -116,7 +118,7 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
     instance
         The instance the routes are for.
     solution
-        The routes.
+        The routes: a :class:`Solution`, or one list of task indices per robot.
 
     Returns
     -------
@@ -130,6 +132,10 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
     >>> evaluate(inst, Solution([[1, 0]])).cost
     7.0
     """
+    if not isinstance(instance, Instance):
+        raise InputError("instance", f"is a {type(instance).__name__}; expected an Instance")
+    if not isinstance(solution, Solution):
+        solution = Solution(solution)  # plain lists of routes; InputError if malformed
     nan = float("nan")
     routes = solution.routes
     if len(routes) != instance.n_robots:

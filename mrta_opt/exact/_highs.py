@@ -148,6 +148,13 @@ def parse_options(options: Mapping[str, Any], n_jobs: int,
         elif kind is dict and value is not None and not isinstance(value, dict):
             raise InputError("option", f"{name} is {value!r}; expected a mapping")
         extra[name] = value
+    if isinstance(extra.get("highs_options"), dict):
+        # checked on a scratch model now: the solve applies them only after the root, so a
+        # misspelt name used to pass unnoticed whenever the root already proved optimality
+        scratch = new_highs()
+        for key, value in extra["highs_options"].items():
+            if not isinstance(key, str) or scratch.setOptionValue(key, value).name != "kOk":
+                raise InputError("option", f"highs_options: HiGHS rejects {key}={value!r}")
     return MipOptions(gap, threads, path, nodes, extra)
 
 

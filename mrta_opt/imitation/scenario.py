@@ -184,7 +184,8 @@ def fire_case(case: int, seed: int = 0, **kwargs: Any) -> Instance:
 
     Named ``fire-case{case}-seed{seed}``; keyword arguments go to :func:`fire_instance`.
     """
-    if case not in PAPER_CASES:
+    # an int first: a list as case is unhashable, and "in" would raise TypeError
+    if isinstance(case, bool) or not isinstance(case, int) or case not in PAPER_CASES:
         raise InputError("case", f"is {case!r}; expected one of {sorted(PAPER_CASES)}")
     n_t, n_a = PAPER_CASES[case]
     kwargs.setdefault("name", f"fire-case{case}-seed{seed}")

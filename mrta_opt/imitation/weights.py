@@ -84,6 +84,8 @@ def load_weights(path: str | os.PathLike[str] | None = None) -> LearnedWeights:
         If the file is missing or unreadable, of another version, has other feature names, or
         non-finite weights.
     """
+    if path is not None and not isinstance(path, str | os.PathLike):
+        raise InputError("model", f"is {path!r:.60}; expected the path of a weights file")
     src = Path(path) if path is not None else DEFAULT_WEIGHTS_PATH
     raw = read_json(src)
     try:
