@@ -20,7 +20,7 @@ from .errors import CheckFailedError, InputError
 from .instance import Instance
 from .result import Result
 from .solution import Solution, evaluate
-from .status import Status
+from .status import OPTIMAL_GAP, Status, proves_optimal
 from .workers import check_n_jobs
 
 __all__ = ["METHODS", "available_methods", "check_result", "get_method", "register", "solve"]
@@ -84,6 +84,10 @@ def get_method(name: str) -> MethodFn:
 def check_result(instance: Instance, result: Result) -> Result:
     """Run the independent check on ``result`` and return it with cost and makespan filled in.
 
+    A status ``optimal`` whose lower bound does not prove the checked cost within
+    :data:`~mrta_opt.status.OPTIMAL_GAP` becomes ``feasible``; ``info`` then says so
+    (``claimed_status``, ``status_note``).
+
     Raises
     ------
     CheckFailedError
@@ -101,11 +105,24 @@ def check_result(instance: Instance, result: Result) -> Result:
     if not ev.feasible:
         raise CheckFailedError(f"{result.method} returned an infeasible solution: {ev.reason}")
     lb = result.lower_bound
-    if lb is not None and lb > ev.cost * (1 + 1e-6) + 1e-6:
+    # relative, plus rounding in the instance's own units: an absolute 1e-6 let a bound pass
+    # that was far above the cost on a micro-scale box
+    tol = 1e-9 * instance.extent
+    if lb is not None and lb > ev.cost + 1e-6 * abs(ev.cost) + tol:
         raise CheckFailedError(
             f"{result.method}: lower bound {lb} exceeds its own solution's cost {ev.cost}"
         )
-    return replace(result, cost=ev.cost, makespan=ev.makespan, checked=True)
+    status, info = result.status, result.info
+    if status is Status.OPTIMAL and not proves_optimal(ev.cost, lb, tol):
+        # 'optimal' has one meaning (status.OPTIMAL_GAP), whatever mip_rel_gap the user set
+        gap = (ev.cost - lb) / abs(ev.cost) if lb is not None and ev.cost else None
+        status = Status.FEASIBLE
+        info = {**info, "claimed_status": Status.OPTIMAL.value,
+                "status_note": (f"not proven within {OPTIMAL_GAP:g} (gap "
+                                f"{'unknown' if gap is None else f'{gap:.3g}'}); optimal means "
+                                f"a bound within {OPTIMAL_GAP:g} of the cost")}
+    return replace(result, status=status, info=info, cost=ev.cost, makespan=ev.makespan,
+                   checked=True)
 
 
 def solve(

@@ -1,7 +1,9 @@
 """The one status vocabulary of mrta_opt, and the maps into it from each solver's own.
 
 ``optimal``
-    proven optimal, within the relative gap the solver was given (HiGHS' ``mip_rel_gap``);
+    proven optimal within :data:`OPTIMAL_GAP` (``1e-4`` relative, HiGHS' default
+    ``mip_rel_gap``), whatever gap the solver was given: a run with a loosened ``mip_rel_gap``
+    that stops further away is ``feasible``, with its gap (:func:`proves_optimal`);
 ``feasible``
     a valid solution that is not proven optimal;
 ``infeasible``
@@ -12,9 +14,24 @@
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 
-__all__ = ["Status", "from_highs", "from_ortools_routing"]
+__all__ = ["OPTIMAL_GAP", "Status", "from_highs", "from_ortools_routing", "proves_optimal"]
+
+#: What ``optimal`` means everywhere: a proven lower bound within this relative gap of the cost.
+OPTIMAL_GAP = 1e-4
+
+
+def proves_optimal(cost: float, bound: float | None, abs_tol: float = 0.0) -> bool:
+    """Whether ``bound`` proves ``cost`` optimal within :data:`OPTIMAL_GAP`.
+
+    ``abs_tol`` absorbs rounding when the cost is (near) zero; give it in the instance's units
+    (an absolute 1e-6 would be a large gap on a micro-scale box).
+    """
+    if bound is None or not math.isfinite(bound):
+        return False
+    return cost - bound <= OPTIMAL_GAP * abs(cost) + abs_tol
 
 
 class Status(StrEnum):

@@ -120,3 +120,42 @@ def test_native_seed_keeps_small_seeds_and_mixes_large_ones() -> None:
     assert native_seed(12345, SKLEARN_SEED_LIMIT) == 12345
     folded = {native_seed(SKLEARN_SEED_LIMIT + k, SKLEARN_SEED_LIMIT) for k in range(50)}
     assert len(folded) == 50 and folded.isdisjoint(range(50))
+
+
+def test_optimal_means_within_the_default_tolerance(tiny: Instance) -> None:
+    """A method may only say 'optimal' with a bound within 1e-4 of the checked cost: a looser
+    bound, or none, makes it 'feasible', and info says what was claimed."""
+    start = solve(tiny, "nearest")
+    sol, cost = start.solution, start.cost
+    assert sol is not None and cost is not None
+    for bound, expect in ((cost, Status.OPTIMAL), (cost * (1 - 0.5e-4), Status.OPTIMAL),
+                          (cost * 0.99, Status.FEASIBLE), (None, Status.FEASIBLE)):
+        register("claims-optimal-test",
+                 lambda instance, _b=bound, **_: Result("x", Status.OPTIMAL, sol, lower_bound=_b))
+        res = solve(tiny, "claims-optimal-test")
+        assert res.status is expect, bound
+        assert (res.info.get("claimed_status") == "optimal") == (expect is Status.FEASIBLE)
+
+
+def test_a_loosened_mip_rel_gap_gives_feasible_with_its_gap() -> None:
+    """milp with mip_rel_gap=0.5 stops at its first bound; that is 'feasible' with the gap it
+    proved, not 'optimal'. The default tolerance proves the same instance optimal."""
+    from mrta_opt import uniform
+
+    inst = uniform(12, 3, seed=1)
+    loose = solve(inst, "milp", mip_rel_gap=0.5, time_limit=20)
+    assert loose.status is Status.FEASIBLE and loose.gap is not None and loose.gap > 1e-4
+    assert loose.info["claimed_status"] == "optimal"
+    tight = solve(inst, "milp", time_limit=20)
+    assert tight.status is Status.OPTIMAL and tight.gap is not None and tight.gap <= 1e-4
+
+
+def test_a_bound_above_the_cost_is_caught_on_a_micro_box() -> None:
+    """The bound check is relative: on a 1e-6 box a bound 10% above the cost is a bug, though
+    it is far below an absolute 1e-6."""
+    inst = Instance([[0, 0]], [[1e-6, 0], [2e-6, 0]])
+    sol = Solution([[0, 1]])
+    register("micro-bound-test",
+             lambda instance, **_: Result("x", Status.FEASIBLE, sol, lower_bound=2.2e-6))
+    with pytest.raises(CheckFailedError, match="exceeds"):
+        solve(inst, "micro-bound-test")
