@@ -25,15 +25,12 @@ import time
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import connected_components, maximum_flow
+from scipy.sparse.csgraph import connected_components
 
 __all__ = ["component_sets", "flow_sets", "greedy_sets", "required_entries", "violation",
            "weighted_violation"]
 
 _EPS = 1e-6
-#: max-flow in scipy wants integer capacities; LP values are scaled by this and rounded down,
-#: which can only hide a violation of less than n * 1e-7, never invent one (sets are rechecked).
-_SCALE = 10_000_000
 
 
 def required_entries(size: int, cap: int) -> int:
@@ -90,62 +87,35 @@ def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int |
     is the most violated *depot-weighted* capacity cut ``L y(D, S) + (L - 1) x(S', S) >= |S|``
     (a route entering ``S`` from a task has done that task already, so it has at most
     ``L - 1`` visits left for ``S``; see :func:`weighted_violation`).
+
+    The max-flows run compiled, in float64 (:func:`._kernels.min_cut_sets`), in chunks of
+    seeds so that the deadline is looked at between them.
     """
+    from ._kernels import min_cut_sets
+
     n = xt.shape[0]
     if n == 0:
         return []
-    s, t = n, n + 1
     rows, cols = np.nonzero(xt > _EPS)
-    w = xt[rows, cols]
-    dj = np.flatnonzero(depot_in > _EPS)
-    # scipy's max-flow takes int32 capacities: the uncuttable arc (scale * (n + 2)) and the
-    # total flow (about 2 n scale) must stay below 2**31, or from ~213 tasks the capacities
-    # wrap negative and the separator silently finds nothing
-    scale = min(_SCALE, (2**31 - 1) // (4 * (n + 2)))
-    unit = 0 if cap is None else scale // cap
-    big = scale * (n + 2)
-    seeds = np.arange(n, dtype=np.int64) if seeds is None else seeds
-    base_r = np.concatenate([rows, np.full(len(dj), s), np.arange(n)])
-    base_c = np.concatenate([cols, dj, np.full(n, t)])
-    base_w = np.concatenate([np.floor(w * task_weight * scale), np.floor(depot_in[dj] * scale),
-                             np.full(n, unit, dtype=np.float64)]).astype(np.int64)
+    w = xt[rows, cols] * task_weight
+    unit = 0.0 if cap is None else 1.0 / cap
+    seeds = np.arange(n, dtype=np.int64) if seeds is None else np.asarray(seeds, dtype=np.int64)
     found: list[NDArray[np.int64]] = []
     seen: set[bytes] = set()
-    for v in seeds:
+    for c0 in range(0, len(seeds), 64):
         if time.perf_counter() >= deadline:
             break
-        wv = base_w.copy()
-        wv[len(rows) + len(dj) + int(v)] = big
-        g = sp.csr_matrix((wv.astype(np.int32), (base_r, base_c)), shape=(n + 2, n + 2))
-        g.sum_duplicates()
-        res = maximum_flow(g, s, t, method="dinic")
-        # the source side is everything reachable from s in the residual network; scipy's flow
-        # matrix is antisymmetric, so g - flow is the residual capacity of both arc directions
-        residual = (g - res.flow).tocsr()
-        residual.data = (residual.data > 0).astype(np.int8)
-        residual.eliminate_zeros()
-        reach = _reachable(residual, s)
-        members = np.flatnonzero(~reach[:n]).astype(np.int64)
-        if 0 < len(members) < n + 1:
-            key = members.tobytes()
-            if key not in seen:
+        members, _ = min_cut_sets(n, rows.astype(np.int64), cols.astype(np.int64),
+                                  np.ascontiguousarray(w, dtype=np.float64),
+                                  np.ascontiguousarray(depot_in, dtype=np.float64), unit,
+                                  seeds[c0: c0 + 64])
+        for row in members:
+            m = np.flatnonzero(row).astype(np.int64)
+            key = m.tobytes()
+            if len(m) and key not in seen:
                 seen.add(key)
-                found.append(members)
+                found.append(m)
     return found
-
-
-def _reachable(g: sp.csr_matrix, start: int) -> NDArray[np.bool_]:
-    seen = np.zeros(g.shape[0], dtype=bool)
-    seen[start] = True
-    stack = [start]
-    indptr, indices = g.indptr, g.indices
-    while stack:
-        u = stack.pop()
-        for v in indices[indptr[u]:indptr[u + 1]]:
-            if not seen[v]:
-                seen[v] = True
-                stack.append(int(v))
-    return seen
 
 
 def greedy_sets(xt: NDArray[np.float64], cap: int, max_sets: int = 400,
@@ -154,46 +124,23 @@ def greedy_sets(xt: NDArray[np.float64], cap: int, max_sets: int = 400,
 
     Every prefix whose rounded capacity (or DFJ) cut is violated is kept; per seed only the
     most violated prefix and the smallest violated one are returned, which keeps the rounds small.
+    The growth runs compiled (:func:`._kernels.greedy_grow`); ``deadline`` is kept for the
+    callers' sake (one call takes milliseconds).
     """
+    from ._kernels import greedy_grow
+
     n = xt.shape[0]
     if n < 2:
         return []
-    sym = xt + xt.T
+    rows = greedy_grow(np.ascontiguousarray(xt + xt.T, dtype=np.float64), int(min(cap, n)))
     out: list[NDArray[np.int64]] = []
     seen: set[bytes] = set()
-    for seed in range(n):
-        if time.perf_counter() >= deadline:
-            break
-        if np.all(sym[seed] <= _EPS):
-            continue
-        in_set = np.zeros(n, dtype=bool)
-        in_set[seed] = True
-        order = [seed]
-        conn = sym[seed].copy()
-        inside = 0.0
-        best_v, best_k = _EPS, -1
-        first_k = -1
-        for size in range(2, n):
-            conn_m = np.where(in_set, -1.0, conn)
-            u = int(conn_m.argmax())
-            if conn_m[u] <= _EPS:
+    for row in rows:
+        m = np.flatnonzero(row).astype(np.int64)
+        key = m.tobytes()
+        if len(m) and key not in seen:
+            seen.add(key)
+            out.append(m)
+            if len(out) >= max_sets:
                 break
-            inside += conn[u]
-            in_set[u] = True
-            order.append(u)
-            conn += sym[u]
-            viol = required_entries(size, cap) - (size - inside)
-            if viol > best_v:
-                best_v, best_k = viol, size
-            if viol > _EPS and first_k < 0:
-                first_k = size
-        for k in {best_k, first_k}:
-            if k > 0:
-                members = np.sort(np.array(order[:k], dtype=np.int64))
-                key = members.tobytes()
-                if key not in seen:
-                    seen.add(key)
-                    out.append(members)
-        if len(out) >= max_sets:
-            break
     return out
