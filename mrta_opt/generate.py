@@ -8,6 +8,7 @@ import numpy as np
 
 from .errors import InputError
 from .instance import Instance, default_cap
+from .memory import check_fits
 
 __all__ = ["PAPER_CASES", "paper_case", "uniform"]
 
@@ -50,6 +51,9 @@ def uniform(
         raise InputError("box", f"is {box!r}; expected a positive number")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError("seed", f"is {seed!r}; expected a whole number >= 0")
+    # two float64 coordinates per point, and numpy's temporary copy of them
+    check_fits(32 * (int(n_tasks) + int(n_robots)), "tasks",
+               f"{n_tasks} tasks and {n_robots} robots: their coordinates")
     rng = np.random.default_rng(seed)
     robots = rng.uniform(0.0, box, size=(n_robots, 2))
     tasks = rng.uniform(0.0, box, size=(n_tasks, 2))

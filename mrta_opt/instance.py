@@ -193,11 +193,13 @@ class Instance:
     @cached_property
     def robot_task(self) -> NDArray[np.float64]:
         """Distances from each robot's start to each task, ``(N_a, N_t)``: the paper's ``c``."""
+        _check_matrix_fits(self.n_robots, self.n_tasks, "robots")
         return _checked(_dist(self.robots, self.tasks), "robot_task")
 
     @cached_property
     def task_task(self) -> NDArray[np.float64]:
         """Distances between tasks, shape ``(N_t, N_t)``, zero on the diagonal."""
+        _check_matrix_fits(self.n_tasks, self.n_tasks, "tasks")
         return _checked(_dist(self.tasks, self.tasks), "task_task")
 
     @cached_property
@@ -264,6 +266,13 @@ def _check_cost_is_finite(r: NDArray[np.float64], t: NDArray[np.float64], legs: 
                      f"diagonal), so a route set of {legs} legs could cost {size}, beyond what "
                      f"float64 holds safely ({_FLOAT_MAX * _COST_HEADROOM:.3g}); rescale the "
                      "coordinates")
+
+
+def _check_matrix_fits(n: int, m: int, field_name: str) -> None:
+    from .memory import check_fits
+
+    # _dist holds the (n, m, 2) differences and the (n, m) result at once: 24 bytes an entry
+    check_fits(24 * n * m, field_name, f"{n} x {m} distances: the matrix and its temporaries")
 
 
 def _dist(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:

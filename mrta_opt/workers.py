@@ -1,6 +1,9 @@
 """The ``n_jobs`` convention shared by every method and the harness.
 
-``n_jobs`` is a whole number >= 1, or ``-1`` for every core; results never depend on it.
+``n_jobs`` is a whole number >= 1, or ``-1`` for every core; results never depend on it. More
+workers than cores only slow a run down, and HiGHS aborts the whole process ("terminate
+called") when asked for hundreds of threads, so :func:`n_workers` never gives more than
+:func:`cores`.
 """
 
 from __future__ import annotations
@@ -10,7 +13,7 @@ from typing import Any
 
 from .errors import InputError
 
-__all__ = ["check_n_jobs", "n_workers"]
+__all__ = ["check_n_jobs", "cores", "n_workers"]
 
 
 def check_n_jobs(n_jobs: Any) -> int:
@@ -20,6 +23,15 @@ def check_n_jobs(n_jobs: Any) -> int:
     return n_jobs
 
 
+def cores() -> int:
+    """The cores this process may run on (its CPU affinity where the platform has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # no affinity on macOS and Windows
+        return os.cpu_count() or 1
+
+
 def n_workers(n_jobs: int) -> int:
-    """How many workers ``n_jobs`` means on this machine (``-1``: every core)."""
-    return (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
+    """How many workers ``n_jobs`` means on this machine: ``-1`` is every core, and a larger
+    number is clamped to the cores there are."""
+    return cores() if n_jobs == -1 else min(n_jobs, cores())

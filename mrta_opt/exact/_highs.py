@@ -17,7 +17,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..instance import Instance
-from ..workers import n_workers
+from ..workers import cores, n_workers
 
 __all__ = ["MipOptions", "new_highs", "no_banner", "parse_options", "threads_for", "unit_scale"]
 
@@ -78,7 +78,8 @@ class MipOptions:
     mip_rel_gap
         HiGHS' relative gap; ``optimal`` means proven within it (default ``1e-4``).
     threads
-        HiGHS threads (default: ``n_jobs``, ``-1`` meaning all cores).
+        HiGHS threads (default: ``n_jobs``, ``-1`` meaning all cores), at most the cores there
+        are.
     write_model
         Path of an ``.mps`` or ``.lp`` file to export the model to, or ``None``.
     mip_max_nodes
@@ -123,13 +124,18 @@ def parse_options(options: Mapping[str, Any], n_jobs: int,
                                    f"expected one of {sorted(known)}")
     gap = _number("mip_rel_gap", options.get("mip_rel_gap", 1e-4), 0.0, 1.0)
     default_threads = n_workers(n_jobs)
-    threads = _whole("threads", options.get("threads", default_threads), 1)
+    # clamped like n_jobs: HiGHS aborts the process ("terminate called") on 1024 threads
+    threads = min(_whole("threads", options.get("threads", default_threads), 1), cores())
     path = options.get("write_model")
     if path is not None:
         if not isinstance(path, str | os.PathLike) or not str(path).endswith((".mps", ".lp")):
             raise InputError("option", f"write_model is {path!r}; expected a path ending in "
                                        ".mps or .lp")
         path = str(path)
+        from ..io import check_output_path
+
+        # now, not after the solve: HiGHS' writer makes no folders and fails quietly
+        check_output_path(path, field="write_model", create_folders=False)
     nodes = options.get("mip_max_nodes")
     if nodes is not None:
         nodes = _whole("mip_max_nodes", nodes, 0)

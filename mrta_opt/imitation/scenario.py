@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import InputError
 from ..generate import PAPER_CASES
 from ..instance import Instance
+from ..memory import check_fits
 
 __all__ = ["FireModel", "fire_attributes", "fire_case", "fire_instance"]
 
@@ -165,6 +166,9 @@ def fire_instance(
     else:
         _count("seed", seed, 0)
         rng, label = np.random.default_rng(seed), str(seed)
+    # coordinates, size and health in float64, and numpy's temporary copies
+    check_fits(32 * (n_t + n_a) + 32 * n_t, "tasks",
+               f"{n_t} buildings and {n_a} robots: their coordinates and attributes")
     robots = rng.uniform(0.0, model.arena, size=(n_a, 2))
     tasks = rng.uniform(0.0, model.arena, size=(n_t, 2))
     size = rng.uniform(*size_range, size=n_t)
