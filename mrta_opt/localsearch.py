@@ -37,6 +37,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from . import interrupt
 from .errors import InputError
 from .instance import Instance
 
@@ -757,6 +758,8 @@ def improve_routes(
     trace: list[tuple[int, float]] = [(0, float(state[2]))]
     while done < p.ils_iterations:
         if deadline is not None and time.perf_counter() >= deadline:
+            break
+        if interrupt.requested():  # the best route set so far is always complete
             break
         step = min(chunk, p.ils_iterations - done)
         _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, step,

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
+from . import interrupt
 from .errors import CheckFailedError, InputError
 from .instance import Instance
 from .result import Result
@@ -159,6 +160,12 @@ def solve(
     -------
     Result
         With ``checked=True`` whenever it carries a solution.
+
+    Notes
+    -----
+    A stop request (:mod:`mrta_opt.interrupt`: Ctrl-C or SIGTERM under the command line, or
+    :func:`mrta_opt.interrupt.request`) makes every method return its best solution so far
+    within about a second; the result is checked as usual and ``info["interrupted"]`` is true.
     """
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError("seed", f"is {seed!r}; expected a whole number >= 0")
@@ -191,4 +198,8 @@ def solve(
     wall = time.perf_counter() - t0
     if result.runtime_s == 0.0:
         result = replace(result, runtime_s=wall)
+    if interrupt.requested():
+        # every method stops early on a stop request and returns its best so far: say so once,
+        # here, for all of them
+        result = replace(result, info={**result.info, "interrupted": True})
     return check_result(instance, replace(result, method=method, seed=seed))

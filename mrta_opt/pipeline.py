@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import interrupt
 from .assign import assign_robots, robot_cluster_costs
 from .cluster import partition
 from .errors import InputError
@@ -133,8 +134,11 @@ def _route_job(
                        closed=closed, init=init)
 
 
-def _run_batch(jobs: Sequence[tuple[Any, ...]]) -> list[RouteGAResult]:
-    return [_route_job(*job) for job in jobs]
+def _run_batch(jobs: Sequence[tuple[Any, ...]], stop_token: str | None = None
+               ) -> list[RouteGAResult]:
+    # in a worker process, a Ctrl-C of the parent arrives through the token (mrta_opt.interrupt)
+    with interrupt.watching(stop_token):
+        return [_route_job(*job) for job in jobs]
 
 
 def _chunks(items: list[Any], n: int) -> list[list[Any]]:
@@ -207,7 +211,8 @@ def solve_clustered_ga(
     executor
         An object with ``submit(fn, *args)`` returning futures (a ``concurrent.futures``
         executor, or a ``dask.distributed.Client``) to run the GA stage on instead of a local
-        pool; always used when given.
+        pool; always used when given. A stop request reaches its workers through a file
+        (:func:`mrta_opt.interrupt.shared`), so workers on another machine run their GAs out.
     params
         :class:`~mrta_opt.ga.clustered.GAParams`, or a dict of its fields.
     **options
@@ -279,14 +284,18 @@ def solve_clustered_ga(
                      prm, stop, instance.return_to_start, init))
 
     if executor is not None:
-        futures = [executor.submit(_run_batch, b) for b in _chunks(jobs, 4 * workers)]
-        runs = [r for f in futures for r in f.result()]
+        with interrupt.shared() as token:
+            futures = [executor.submit(_run_batch, b, token) for b in _chunks(jobs, 4 * workers)]
+            runs = [r for f in futures for r in f.result()]
         backend = type(executor).__name__
     elif use_pool:
         from joblib import Parallel, delayed
 
-        batches = _chunks(jobs, 4 * n_workers(n_jobs))
-        out = Parallel(n_jobs=n_jobs, backend="loky")(delayed(_run_batch)(b) for b in batches)
+        batches = _chunks(jobs, 4 * workers)
+        # n_workers, not n_jobs: never more processes than cores (joblib would start n_jobs)
+        with interrupt.shared() as token:
+            out = Parallel(n_jobs=workers, backend="loky")(delayed(_run_batch)(b, token)
+                                                           for b in batches)
         runs = [r for b in out for r in b]
         backend = "loky"
     else:

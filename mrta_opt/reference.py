@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from . import interrupt
 from .errors import InputError
 from .instance import Instance
 from .result import Result
@@ -121,6 +122,9 @@ def solve_ortools(
         raise InputError("log_search", f"is {log_search!r}; expected true or false")
     params.log_search = log_search
 
+    # OR-Tools checks its search limits often; this one reads the stop flag, so a Ctrl-C
+    # (mrta_opt.interrupt) ends the search with its best solution, not at the time limit
+    routing.AddSearchMonitor(routing.solver().CustomLimit(interrupt.requested))
     if warm_start is not None:
         routing.CloseModelWithParameters(params)
         # routes are given as routing indices, not as node numbers

@@ -69,6 +69,7 @@ from numpy.typing import NDArray
 from ..constructive import nearest_routes
 from ..errors import InputError
 from ..instance import Instance
+from ..interrupt import requested as stop_requested
 from ..result import Result
 from ..solution import Solution, evaluate
 from ..status import Status
@@ -434,7 +435,7 @@ class _Model:
             obj = h.getInfo().objective_function_value
             bound = max(bound, obj)
             history.append(obj)
-            if time.perf_counter() >= deadline:
+            if time.perf_counter() >= deadline or stop_requested():
                 break
             if len(history) > 6 and history[-1] - history[-6] <= 1e-5 * max(1.0, abs(obj)):
                 break  # tailing off: branching does better from here
@@ -490,6 +491,8 @@ def _local_search(inst: Instance, routes: list[list[int]], deadline: float) -> l
         improved = False
         for i, r in enumerate(routes):  # 2-opt inside each route (segment reversal)
             for a in range(len(r)):
+                if time.perf_counter() >= deadline or stop_requested():
+                    return routes  # complete after every move: a pass can outlast the deadline
                 for b in range(a + 1, len(r)):
                     cand = r[:a] + r[a:b + 1][::-1] + r[b + 1:]
                     c = length(i, cand)
@@ -522,6 +525,11 @@ def _local_search(inst: Instance, routes: list[list[int]], deadline: float) -> l
             if time.perf_counter() >= deadline:
                 break
     return routes
+
+
+def _lp_interrupt(e: Any) -> None:
+    # HiGHS' simplex asks this now and then; a Ctrl-C (mrta_opt.interrupt) ends the LP there
+    e.interrupt(stop_requested())
 
 
 def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int,
@@ -583,6 +591,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     stage["heuristic"] = time.perf_counter() - t1
 
     t1 = time.perf_counter()
+    h.cbSimplexInterrupt.subscribe(_lp_interrupt)
     lp_bound, rounds = model.root(deadline, opts.extra["root_rounds"])
     stage["root"] = time.perf_counter() - t1
     lb = lp_bound
@@ -597,7 +606,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
 
     fixed = model.fix_by_reduced_cost(lp_bound, best_cost) if math.isfinite(best_cost) else 0
     info["fixed_by_reduced_cost"] = fixed
-    if flow_opt == "late":
+    if flow_opt == "late" and not stop_requested():
         info["flow_arcs"] = model.add_flow()
     info["flow"] = flow_opt
     t1 = time.perf_counter()
@@ -633,14 +642,17 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
 
     def on_interrupt_check(e: Any) -> None:
         # HiGHS reads the interrupt flag only in this callback, not in the solution callback,
-        # and keeps it between runs, so it is written every time
-        e.interrupt(bool(state["stop"]))
+        # and keeps it between runs, so it is written every time; a Ctrl-C stops the run too
+        e.interrupt(bool(state["stop"]) or stop_requested())
 
     h.cbMipSolution.subscribe(on_solution)
     h.cbMipInterrupt.subscribe(on_interrupt_check)
     proven, mip_rounds, nodes, hit_limit = False, 0, 0, ""
     status_text = ""
     while True:
+        if stop_requested():
+            hit_limit = "interrupted"
+            break
         mip_rounds += 1
         state["stop"] = 0
         model.flush()
@@ -673,6 +685,9 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
         if best_routes is not None and best_cost - lb <= opts.mip_rel_gap * abs(best_cost) + 1e-9:
             proven = True  # some round's relaxation bound already meets the incumbent
             break
+        if stop_requested():
+            hit_limit = "interrupted"  # the incumbent and the best round's bound stand
+            break
         if status_text == "Optimal" and not model.pending.lo:
             if info_h.primal_solution_status == 2 and best_routes is not None:
                 proven = True
@@ -692,7 +707,9 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     stage["branch_and_cut"] = time.perf_counter() - t1
     model.flush()
     if opts.write_model:
-        h.writeModel(opts.write_model)
+        if h.writeModel(opts.write_model).name != "kOk":
+            raise InputError("write_model", f"is {opts.write_model!r}; HiGHS could not write "
+                                            "the model there")
         info["model_file"] = opts.write_model
 
     if best_routes is not None:

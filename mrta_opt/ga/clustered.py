@@ -20,9 +20,10 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import interrupt
 from ..errors import InputError
 from .operators import mutate, pmx_cut, route_cost, tournament, two_points
-from .termination import Criterion, StopState, default_rule, fired, safe_steps
+from .termination import Criterion, Pace, StopState, default_rule, fired, safe_steps
 
 __all__ = ["GAParams", "RouteGAResult", "as_params", "local_distances", "solve_route"]
 
@@ -315,17 +316,23 @@ def solve_route(
     it = 0
     w_swap, w_rev = prm.mutation_probs
     stopped_by = "max_iterations"
+    pace = Pace()
     while it < prm.max_iterations:
+        if interrupt.requested():
+            stopped_by = "interrupted"  # the best so far: the population is always complete
+            break
         state = StopState(it, nfe, best, time.perf_counter() - t0, it - last_imp, m)
         if it > 0 and crit(state):
             stopped_by = fired(crit, state) or type(crit).__name__
             break
         # generations the criterion certainly allows run in one compiled call; the run is the same
-        # generation for generation as checking after each one
-        steps = min(safe_steps(crit, state), prm.max_iterations - it)
+        # generation for generation as checking after each one (and the pace only splits them)
+        steps = pace.limit(min(safe_steps(crit, state), prm.max_iterations - it))
         out = np.empty(steps)
+        t_call = time.perf_counter()
         pop, fit = _generations(pop, fit, dist, closed, rng, steps, prm.n_children,
                                 prm.n_mutants, prm.tournament_size, w_swap, w_rev, out)
+        pace.took(steps, time.perf_counter() - t_call)
         better = np.flatnonzero(np.diff(out, prepend=best) < 0)
         if better.size:
             last_imp = it + 1 + int(better[-1])

@@ -34,6 +34,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import interrupt
 from ..errors import InputError
 from ..instance import Instance
 from ..result import Result
@@ -47,6 +48,7 @@ from .termination import (
     MaxRuntime,
     MultipleCriteria,
     NoImprovement,
+    Pace,
     StopState,
     default_rule,
     fired,
@@ -404,9 +406,13 @@ def solve_ga(
     it, last_imp, stopped_by = 0, 0, "max_iterations"
     # the current population's own progress, for restarts; best/last_imp are over the whole run
     epoch_best, epoch_imp, restarts = best, 0, 0
+    pace = Pace()
     while it < prm.max_iterations:
         if best <= goal:
             stopped_by = "TargetCost"
+            break
+        if interrupt.requested():
+            stopped_by = "interrupted"  # best_ca/best_ct always hold a complete chromosome
             break
         state = StopState(it, npop * (1 + restarts) + it * per_gen, best,
                           time.perf_counter() - t0, it - last_imp, n_t)
@@ -424,10 +430,13 @@ def solve_ga(
         steps = min(safe_steps(crit, state), prm.max_iterations - it)
         if restart_after is not None:
             steps = max(1, min(steps, restart_after - (it - epoch_imp)))
+        steps = pace.limit(steps)
         out = np.empty(steps)
+        t_call = time.perf_counter()
         ca_pop, ct_pop, fit, done = _generations(
             ca_pop, ct_pop, fit, robots, tasks, cap, closed, rng, steps, prm.n_children,
             prm.n_mutants, prm.tournament_size, w_swap, w_rev, float(p_ca), goal, out)
+        pace.took(done, time.perf_counter() - t_call)
         out = out[:done]
         better = np.flatnonzero(np.diff(out, prepend=epoch_best) < 0)
         if better.size:

@@ -31,6 +31,7 @@ __all__ = [
     "MaxRuntime",
     "MultipleCriteria",
     "NoImprovement",
+    "Pace",
     "PolynomialIterations",
     "StopState",
     "TargetCost",
@@ -103,6 +104,30 @@ def safe_steps(criterion: Criterion, state: StopState) -> int:
     """
     fn = getattr(criterion, "steps", None)
     return max(1, int(fn(state))) if fn is not None else 1
+
+
+class Pace:
+    """How many generations the next compiled call may run, so that it lasts about ``budget_s``.
+
+    A GA reads the stop flag (:mod:`mrta_opt.interrupt`) and the clock between compiled calls
+    only; capping each call keeps a Ctrl-C answered within a fraction of a second, whatever the
+    population or the cluster size. Splitting the generations differently changes nothing in
+    the run: the random stream and the population flow from one call into the next.
+    """
+
+    def __init__(self, budget_s: float = 0.05) -> None:
+        self.budget_s = budget_s
+        self._per_step = 0.0
+
+    def limit(self, steps: int) -> int:
+        """At most ``steps``, and no more than the budget allows at the last measured speed."""
+        if self._per_step <= 0.0:
+            return max(1, min(steps, CHECK_EVERY))
+        return max(1, min(steps, int(self.budget_s / self._per_step)))
+
+    def took(self, steps: int, seconds: float) -> None:
+        """Record that ``steps`` generations took ``seconds``."""
+        self._per_step = seconds / max(1, steps)
 
 
 def _positive(value: Any, name: str, *, integer: bool) -> None:
