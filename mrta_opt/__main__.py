@@ -1,8 +1,10 @@
 """``python -m mrta_opt``: generate, solve, evaluate and plot instances (see docs/PROBLEM.md).
 
-Exit status: 0 success; 1 an infeasible solution (evaluate) or no solution found (solve);
-2 bad input (one line on stderr naming the field and the value; no output file written);
-3 a method's answer failed the independent check (a bug; nothing written).
+Exit status: 0 success; 1 an infeasible solution or a false claim in it (evaluate), or no
+solution found (solve: nothing written, an existing output kept); 2 bad input (one line on
+stderr naming the field and the value; no output file written); 3 a method's answer failed the
+independent check (a bug; nothing written); 130 interrupted by Ctrl-C or SIGTERM (solve writes
+the best solution found so far, checked, when there is one).
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from typing import Any
 from .errors import CheckFailedError, InputError
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_CHECK_FAILED = 0, 1, 2, 3
+#: The shell's convention for a run ended by SIGINT (128 + 2); SIGTERM gets the same.
+EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -103,8 +107,9 @@ def _cap_arg(text: str) -> int | str | None:
 
 def _generate(a: argparse.Namespace) -> int:
     from .generate import uniform
-    from .io import write_instance
+    from .io import check_output_path, write_instance
 
+    check_output_path(a.output)
     cap = _cap_arg(a.max_tasks_per_robot)
     if a.scenario == "fire":
         from .imitation.scenario import fire_instance
@@ -123,34 +128,83 @@ def _generate(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _note_clamped(counts: dict[str, Any]) -> None:
+    """Say once on stderr that worker or thread counts past the cores will be clamped."""
+    from .workers import cores
+
+    over = [f"{name} {v}" for name, v in counts.items()
+            if isinstance(v, int) and not isinstance(v, bool) and v > cores()]
+    if over:
+        print(f"note: {' and '.join(over)} {'is' if len(over) == 1 else 'are'} more than the "
+              f"{cores()} cores available; using {cores()}", file=sys.stderr)
+
+
+def _same_path(a: str, b: str) -> bool:
+    import os
+
+    return os.path.realpath(a) == os.path.realpath(b)
+
+
 def _solve(a: argparse.Namespace) -> int:
-    from .io import read_instance, read_solution, write_solution
+    from . import interrupt
+    from .io import check_output_path, read_instance, read_solution, write_solution
     from .methods import solve
 
     inst = read_instance(a.instance)
+    # before the solve, so that a bad -o does not waste a long run
+    check_output_path(a.output, inputs=[a.instance, a.warm_start])
     warm = read_solution(a.warm_start, inst) if a.warm_start else None
     options = dict(a.option)
     if a.write_model:
+        check_output_path(a.write_model, inputs=[a.instance, a.warm_start],
+                          field="write_model", create_folders=False)
+        if _same_path(a.write_model, a.output):
+            raise InputError("write_model", f"{a.write_model!r} is also the solution file (-o)")
         options["write_model"] = a.write_model
-    result = solve(inst, a.method, seed=a.seed, time_limit=a.time_limit, n_jobs=a.n_jobs,
-                   warm_start=warm, **options)
-    write_solution(result, inst, a.output)
-    print(result.summary())
+    # the methods clamp both (mrta_opt.workers); the command line says so
+    _note_clamped({"--n-jobs": a.n_jobs, "threads": options.get("threads")})
+    with interrupt.handling():
+        result = solve(inst, a.method, seed=a.seed, time_limit=a.time_limit, n_jobs=a.n_jobs,
+                       warm_start=warm, **options)
+        stopped = interrupt.requested()
+        if result.status.has_solution:
+            write_solution(result, inst, a.output)  # atomic; a signal now only sets the flag
+        stopped = stopped or interrupt.requested()
+    if stopped:
+        if result.status.has_solution:
+            print(result.summary())
+            print(f"interrupted: wrote the best solution found so far ({result.status.value}, "
+                  f"checked) to {a.output}", file=sys.stderr)
+        else:
+            print(f"interrupted before {a.method} found a solution; nothing written",
+                  file=sys.stderr)
+        return EXIT_INTERRUPTED
     if not result.status.has_solution:
-        print(f"no solution: status {result.status.value}", file=sys.stderr)
+        # a file of "routes": null is no solution file; whatever was there before stays
+        print(f"no solution: {result.summary()}; nothing written to {a.output}",
+              file=sys.stderr)
         return EXIT_INFEASIBLE
+    print(result.summary())
     return EXIT_OK
 
 
 def _evaluate(a: argparse.Namespace) -> int:
-    from .io import read_instance, read_solution
-    from .solution import evaluate
+    from .io import read_instance, read_json, solution_from_dict
+    from .solution import check_claims, evaluate
 
     inst = read_instance(a.instance)
-    ev = evaluate(inst, read_solution(a.solution, inst))
+    raw = read_json(a.solution)
+    try:
+        sol = solution_from_dict(raw, inst, a.solution)
+    except RecursionError:  # parsed, but too deep for a later walk (io.read_solution's case)
+        raise InputError("file", "nests arrays or objects too deeply to be read",
+                         a.solution) from None
+    ev = evaluate(inst, sol)
+    false_claims = check_claims(inst, ev, raw)
     if a.json:
         print(json.dumps({"feasible": ev.feasible, "reason": ev.reason, "cost": ev.cost,
-                          "makespan": ev.makespan, "lengths": list(ev.lengths)}))
+                          "makespan": ev.makespan, "lengths": list(ev.lengths),
+                          "claims_hold": not false_claims, "false_claims": false_claims}))
     else:
         print(f"feasible: {'yes' if ev.feasible else 'no'}" + (f" ({ev.reason})" if ev.reason
                                                                 else ""))
@@ -158,7 +212,9 @@ def _evaluate(a: argparse.Namespace) -> int:
         # the file's to the last bit, on a 1e-6 box as on a 1e6 one
         print(f"cost: {ev.cost!r}")
         print(f"makespan: {ev.makespan!r}")
-    return EXIT_OK if ev.feasible else EXIT_INFEASIBLE
+        for claim in false_claims:
+            print(f"false claim: {claim}")
+    return EXIT_OK if ev.feasible and not false_claims else EXIT_INFEASIBLE
 
 
 def _plot(a: argparse.Namespace) -> int:
@@ -167,9 +223,10 @@ def _plot(a: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .io import atomic_write_bytes, read_instance, read_solution
+    from .io import atomic_write_bytes, check_output_path, read_instance, read_solution
     from .plotting import plot_solution
 
+    check_output_path(a.output, inputs=[a.instance, a.solution])
     inst = read_instance(a.instance)
     sol = read_solution(a.solution, inst)
     fig, ax = plt.subplots(figsize=(6, 6))
@@ -211,6 +268,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CheckFailedError as e:
         print(f"internal error: {e}", file=sys.stderr)
         return EXIT_CHECK_FAILED
+    except KeyboardInterrupt:
+        # outside a solve (reading, a second Ctrl-C, another command): nothing half-written,
+        # since every writer is atomic
+        print("interrupted; nothing written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except MemoryError as e:
+        # sizes known up front are refused with their numbers (mrta_opt.memory); this is the
+        # rest: one line, not a traceback
+        print(f"error: out of memory ({e or 'an allocation failed'})", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

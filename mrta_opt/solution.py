@@ -9,13 +9,18 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from .errors import InputError
 from .instance import Instance
 
-__all__ = ["Evaluation", "Solution", "evaluate", "route_length"]
+__all__ = ["CLAIM_TOLERANCE", "Evaluation", "Solution", "check_claims", "evaluate",
+           "route_length"]
+
+#: How far (relative) a solution file's cost or makespan may be from the recomputed one.
+CLAIM_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -174,3 +179,69 @@ def evaluate(instance: Instance, solution: Solution | Sequence[Sequence[int]]) -
         more = f" and {len(missing) - 5} more" if len(missing) > 5 else ""
         return bad(f"tasks {missing[:5]}{more} are not assigned to any robot")
     return Evaluation(True, "", cost, makespan, lengths)
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_claims(instance: Instance, evaluation: Evaluation, claims: Mapping[str, Any]
+                 ) -> list[str]:
+    """What a solution file claims that its routes do not bear out, one sentence per claim.
+
+    Parameters
+    ----------
+    instance
+        The instance the routes are for (its extent sets the rounding tolerance).
+    evaluation
+        :func:`evaluate` of the file's routes.
+    claims
+        The file's content; ``cost``, ``makespan``, ``lower_bound`` and ``status`` are checked
+        when present and not ``null``, other keys are ignored.
+
+    Returns
+    -------
+    list of str
+        Empty when every claim holds: a cost or makespan within :data:`CLAIM_TOLERANCE`
+        (relative) of the recomputation, a lower bound not above the true cost, and a status
+        ``optimal`` only with a bound within :data:`~mrta_opt.status.OPTIMAL_GAP` of it.
+    """
+    from .status import OPTIMAL_GAP, Status, proves_optimal
+
+    out: list[str] = []
+    tol = 1e-9 * instance.extent
+    known = math.isfinite(evaluation.cost)  # false when the routes name unknown tasks
+    for key, true in (("cost", evaluation.cost), ("makespan", evaluation.makespan)):
+        value = claims.get(key)
+        if value is None:
+            continue
+        if not _number(value):
+            out.append(f"{key} is {value!r:.40}; expected a finite number")
+        elif known and abs(value - true) > CLAIM_TOLERANCE * abs(true) + tol:
+            out.append(f"{key} is {value!r} in the file, but the routes give {true!r}")
+    bound = claims.get("lower_bound")
+    if bound is not None:
+        if not _number(bound):
+            out.append(f"lower_bound is {bound!r:.40}; expected a finite number")
+            bound = None
+        elif known and bound > evaluation.cost + CLAIM_TOLERANCE * abs(evaluation.cost) + tol:
+            out.append(f"lower_bound {bound!r} is above the routes' true cost "
+                       f"{evaluation.cost!r}; no bound can be")
+            bound = None  # a false bound proves nothing below
+    status = claims.get("status")
+    if status is not None:
+        names = [s.value for s in Status]
+        if status not in names:
+            out.append(f"status is {status!r:.40}; expected one of {names}")
+        elif status == Status.OPTIMAL.value and known:
+            if bound is None:
+                out.append("status is optimal, but the file gives no valid lower_bound to "
+                           "prove it")
+            elif not proves_optimal(evaluation.cost, bound, tol):
+                gap = (evaluation.cost - bound) / abs(evaluation.cost)
+                out.append(f"status is optimal, but lower_bound {bound!r} is {gap:.3g} below "
+                           f"the true cost {evaluation.cost!r}; optimal means within "
+                           f"{OPTIMAL_GAP:g}")
+        elif status in (Status.INFEASIBLE.value, Status.NO_SOLUTION.value):
+            out.append(f"status is {status}, but the file has routes")
+    return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
@@ -123,3 +124,234 @@ def test_python_dash_m_entry_point(tmp_path: Path) -> None:
                           capture_output=True, text=True, check=False)
     assert proc.returncode == 2
     assert proc.stderr.strip().endswith("file: is empty")
+
+
+# ---------------------------------------------------------------- issue 13: reliability
+
+def _one_error_line(capsys, fragment: str) -> str:
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and fragment in err, err
+    return err
+
+
+def test_an_instance_whose_cost_overflows_exits_2(tmp_path: Path, capsys) -> None:
+    """Coordinates near 1e308: every leg finite but the total not. Exit 2 naming tasks, no
+    file, and never a cost of inf, for any method (one robot or two)."""
+    for robots in ([[0, 0]], [[0, 0], [0, 0]]):
+        inst = tmp_path / "big.json"
+        inst.write_text(json.dumps({"robots": robots, "tasks": [[1e308, 0], [0, 1e308]],
+                                    "max_tasks_per_robot": 1 if len(robots) == 2 else None}))
+        for method in ("nearest", "milp"):
+            sol = tmp_path / "s.json"
+            assert main(["solve", str(inst), "--method", method, "-o", str(sol)]) == 2
+            err = _one_error_line(capsys, "tasks: ")
+            assert "inf" not in err.replace("more than", "") and not sol.exists()
+
+
+@pytest.mark.parametrize("where", ["missing_folder", "folder_as_name", "read_only_folder"])
+def test_a_model_file_that_cannot_be_written_exits_2(tmp_path: Path, inst_file: Path,
+                                                     where: str, capsys) -> None:
+    """--write-model to a missing folder, a directory, or a read-only folder: exit 2 before
+    the solve, naming write_model, and no solution file."""
+    import os
+
+    (tmp_path / "adir.lp").mkdir()
+    (tmp_path / "ro").mkdir()
+    (tmp_path / "ro").chmod(0o555)
+    if where == "read_only_folder" and os.access(tmp_path / "ro", os.W_OK):
+        pytest.skip("this user may write to a read-only folder (root)")
+    model = {"missing_folder": tmp_path / "nodir" / "m.lp", "folder_as_name": tmp_path / "adir.lp",
+             "read_only_folder": tmp_path / "ro" / "m.lp"}[where]
+    sol = tmp_path / "s.json"
+    rc = main(["solve", str(inst_file), "--method", "milp", "--time-limit", "5",
+               "--write-model", str(model), "-o", str(sol)])
+    assert rc == 2 and not sol.exists()
+    _one_error_line(capsys, "write_model: ")
+
+
+def test_writemodel_failing_inside_highs_is_an_error(tmp_path: Path, inst_file: Path,
+                                                     monkeypatch, capsys) -> None:
+    """Should HiGHS' own writer fail after the solve, its status is read: exit 2, not 0 with
+    info.model_file naming a file that does not exist."""
+    import highspy
+
+    from mrta_opt.exact import routing
+
+    monkeypatch.setattr(highspy.Highs, "writeModel", lambda self, path: highspy.HighsStatus.kError)
+    engine = ["--option", "engine=highs"] if "engine" in routing._EXTRA else []
+    sol = tmp_path / "s.json"
+    rc = main(["solve", str(inst_file), "--method", "milp", "--time-limit", "10", *engine,
+               "--write-model", str(tmp_path / "m.lp"), "-o", str(sol)])
+    assert rc == 2 and not sol.exists()
+    _one_error_line(capsys, "could not write the model")
+
+
+def test_no_solution_writes_nothing_and_keeps_the_old_file(tmp_path: Path, capsys) -> None:
+    """A limit hit before any solution: exit 1, one status line on stderr (no cvxpy warnings),
+    nothing on stdout, and the previous output file untouched."""
+    inst = tmp_path / "i.json"
+    assert main(["generate", "--tasks", "100", "--robots", "4", "-o", str(inst)]) == 0
+    sol = tmp_path / "ns.json"
+    sol.write_text("previous\n")
+    capsys.readouterr()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rc = main(["solve", str(inst), "--method", "assignment", "--time-limit", "0.001",
+                   "-o", str(sol)])
+    captured = capsys.readouterr()
+    assert rc == 1 and captured.out == "" and sol.read_text() == "previous\n"
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("no solution: assignment: no_solution")
+    assert "nothing written" in lines[0] and not caught
+
+
+@pytest.mark.parametrize("what", ["instance", "solution"])
+def test_json_nested_100000_deep_exits_2(tmp_path: Path, inst_file: Path, what: str,
+                                         capsys) -> None:
+    """A file of 100,000 nested arrays: exit 2 with one line, for solve and for evaluate."""
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    if what == "instance":
+        args = ["solve", str(deep), "--method", "nearest", "-o", str(tmp_path / "s.json")]
+    else:
+        args = ["evaluate", str(inst_file), str(deep)]
+    assert main(args) == 2
+    _one_error_line(capsys, "too deeply")
+
+
+@pytest.mark.parametrize(("text", "field"), [
+    ("DIMENSION : five\nEDGE_WEIGHT_TYPE : EUC_2D\n", "DIMENSION"),
+    ("DIMENSION : 3\nEDGE_WEIGHT_TYPE : GEO\n", "EDGE_WEIGHT_TYPE"),
+    (None, "file"),
+])
+def test_bad_tsplib_files_exit_2(tmp_path: Path, text: str | None, field: str,
+                                 capsys) -> None:
+    """A non-numeric DIMENSION, a GEO file and a folder named x.tsp: exit 2 naming the field."""
+    tsp = tmp_path / "x.tsp"
+    if text is None:
+        tsp.mkdir()
+    else:
+        tsp.write_text("NAME : x\nTYPE : TSP\n" + text
+                       + "NODE_COORD_SECTION\n1 0 0\n2 1 1\n3 2 2\nEOF\n")
+    assert main(["solve", str(tsp), "--method", "nearest", "-o", str(tmp_path / "s.json")]) == 2
+    _one_error_line(capsys, f"{field}: ")
+
+
+def test_n_jobs_past_the_cores_is_clamped_and_said_once(tmp_path: Path, inst_file: Path,
+                                                        capsys) -> None:
+    """--n-jobs 5 and threads=1024 on this machine: one note on stderr, and the run uses at
+    most the cores there are (HiGHS no longer aborts the process)."""
+    from mrta_opt.workers import cores, n_workers
+
+    sol = tmp_path / "s.json"
+    rc = main(["solve", str(inst_file), "--method", "assignment", "--n-jobs", str(cores() + 3),
+               "--option", "threads=1024", "-o", str(sol)])
+    assert rc == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"note: --n-jobs {cores() + 3} and threads 1024 are more than the {cores()} "
+                   f"cores available; using {cores()}"]
+    assert json.loads(sol.read_text())["info"]["threads"] == cores()
+    assert n_workers(10**6) == cores() and n_workers(-1) == cores() and n_workers(1) == 1
+
+
+def test_generate_past_the_machines_memory_exits_2(tmp_path: Path, capsys) -> None:
+    """--tasks 10**12 asks for terabytes: exit 2, one line with both sizes, no file."""
+    out = tmp_path / "g.json"
+    for scenario in ("uniform", "fire"):
+        assert main(["generate", "--tasks", "1000000000000", "--robots", "4", "--scenario",
+                     scenario, "-o", str(out)]) == 2
+        err = _one_error_line(capsys, "of memory this machine has")
+        assert "TB" in err and "1000000000000" in err and not out.exists()
+
+
+def test_a_distance_matrix_past_the_memory_is_an_input_error(monkeypatch) -> None:
+    """An instance the machine holds, but not its N_t x N_t matrix: InputError with the sizes
+    when a method asks for the matrix, not a MemoryError."""
+    from mrta_opt import InputError, memory, solve, uniform
+
+    monkeypatch.setattr(memory, "machine_memory", lambda: 2**30)
+    inst = uniform(10_000, 2, seed=0)
+    with pytest.raises(InputError, match=r"10000 x 10000 distances.*2.2 GB.*1.0 GB") as info:
+        solve(inst, "nearest")
+    assert info.value.field == "tasks"
+
+
+def test_output_path_is_checked_before_the_solve(tmp_path: Path, inst_file: Path,
+                                                 capsys) -> None:
+    """-o naming the input, a folder, or a path below a file: exit 2 at once (the solve never
+    starts), and the input is untouched."""
+    before = inst_file.read_bytes()
+    (tmp_path / "d").mkdir()
+    for out, fragment in ((inst_file, "is the input file"), (tmp_path / "d", "is a folder"),
+                          (inst_file / "s.json", "not a folder")):
+        rc = main(["solve", str(inst_file), "--method", "ortools", "--time-limit", "30",
+                   "-o", str(out)])
+        assert rc == 2
+        _one_error_line(capsys, fragment)
+    assert inst_file.read_bytes() == before
+
+
+def test_a_symlinked_output_is_written_through(tmp_path: Path, inst_file: Path) -> None:
+    """-o that is a symlink: the target gets the solution and the link stays a link."""
+    target = tmp_path / "real.json"
+    target.write_text("{}")
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    assert main(["solve", str(inst_file), "--method", "nearest", "-o", str(link)]) == 0
+    assert link.is_symlink() and json.loads(target.read_text())["method"] == "nearest"
+
+
+def _claims(tmp_path: Path, inst_file: Path, **changes: object) -> Path:
+    sol = tmp_path / "s.json"
+    main(["solve", str(inst_file), "--method", "nearest", "-o", str(sol)])
+    data = json.loads(sol.read_text())
+    data.update(changes)
+    sol.write_text(json.dumps(data))
+    return sol
+
+
+def test_evaluate_checks_the_files_claims(tmp_path: Path, inst_file: Path, capsys) -> None:
+    """The issue's file (cost 1.0, bound 99999, optimal) fails with exit 1 and one line per
+    false claim: the cost, the bound above the true cost, and optimal without a proof."""
+    sol = _claims(tmp_path, inst_file, cost=1.0, lower_bound=99999.0, status="optimal")
+    capsys.readouterr()
+    assert main(["evaluate", str(inst_file), str(sol)]) == 1
+    claims = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("false claim")]
+    assert len(claims) == 3
+    assert "cost is 1.0 in the file" in claims[0]
+    assert "lower_bound 99999.0 is above" in claims[1]
+    assert "status is optimal" in claims[2]
+
+
+@pytest.mark.parametrize(("changes", "ok"), [
+    ({}, True),
+    ({"cost": None, "makespan": None}, True),  # not claimed, nothing to check
+    ({"makespan": 1.0}, False),
+    ({"status": "optimal", "lower_bound": None}, False),
+    ({"status": "bogus"}, False),
+    ({"status": "no_solution"}, False),
+])
+def test_evaluate_claims_one_at_a_time(tmp_path: Path, inst_file: Path, changes: dict,
+                                       ok: bool, capsys) -> None:
+    """Each claim on its own: a true file passes; a wrong makespan, an unproven optimal, an
+    unknown status or 'no_solution' with routes fail (exit 1, listed in --json too)."""
+    sol = _claims(tmp_path, inst_file, **changes)
+    capsys.readouterr()
+    assert main(["evaluate", str(inst_file), str(sol), "--json"]) == (0 if ok else 1)
+    out = json.loads(capsys.readouterr().out)
+    assert out["claims_hold"] is ok and len(out["false_claims"]) == (0 if ok else 1)
+
+
+def test_evaluate_accepts_a_true_optimal_claim(tmp_path: Path, inst_file: Path, capsys) -> None:
+    """A milp file claiming optimal with its bound passes; the same routes with a bound 1%
+    below the cost do not (optimal means within 1e-4)."""
+    sol = tmp_path / "s.json"
+    assert main(["solve", str(inst_file), "--method", "milp", "--time-limit", "20",
+                 "-o", str(sol)]) == 0
+    data = json.loads(sol.read_text())
+    assert data["status"] == "optimal"
+    capsys.readouterr()
+    assert main(["evaluate", str(inst_file), str(sol)]) == 0
+    data["lower_bound"] = data["cost"] * 0.99
+    sol.write_text(json.dumps(data))
+    assert main(["evaluate", str(inst_file), str(sol)]) == 1

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from typing import Any
 
 import numpy as np
@@ -104,7 +105,10 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
     t1 = time.perf_counter()
     solver_error = None
     try:
-        with no_banner():
+        with no_banner(), warnings.catch_warnings(record=True) as caught:
+            # cvxpy warns "Solution may be inaccurate" on a time limit without an incumbent;
+            # the status below says what happened, and the warning goes into info instead
+            warnings.simplefilter("always")
             prob.solve(solver=cp.HIGHS, **highs_options)
     except (cp.error.SolverError, ValueError) as e:
         # cvxpy raises on HiGHS statuses it does not map (UNKNOWN, model errors): no solution
@@ -145,7 +149,8 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
             "note": "objective of eqs. 3-5 (star distances); not the path cost, not a bound on it",
             "ordering": "nearest neighbour from the robot's start", "gap": gap,
             "nodes": max(nodes, 0), "mip_rel_gap": opts.mip_rel_gap, "threads": opts.threads,
-            "cvxpy_status": str(prob.status), "solver_error": solver_error}
+            "cvxpy_status": str(prob.status), "solver_error": solver_error,
+            "solver_warnings": sorted({str(w.message) for w in caught})}
     if opts.write_model is not None:
         info["model_file"] = opts.write_model
     return Result("assignment", status, solution, lower_bound=None,
