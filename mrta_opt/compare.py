@@ -32,14 +32,16 @@ from typing import Any
 
 import pandas as pd
 
+from . import interrupt
 from .errors import InputError
 from .generate import PAPER_CASES, paper_case
 from .io import read_json, write_json
 from .methods import available_methods, solve
-from .solution import Solution
+from .solution import Solution, evaluate
+from .status import Status
 from .workers import check_n_jobs
 
-__all__ = ["DEFAULT_METHODS", "RunConfig", "main", "run"]
+__all__ = ["DEFAULT_METHODS", "RunConfig", "RunInterrupted", "main", "run"]
 
 #: Routing methods in the order they run for each instance (milp last: it is warm-started).
 DEFAULT_METHODS = ("nearest", "assignment", "clustered-ga", "clustered-ls", "ortools", "ga",
@@ -117,7 +119,7 @@ class RunConfig:
         r = self.ga_restart_after
         if r is not None and (isinstance(r, bool) or not isinstance(r, int) or r < 1):
             raise InputError("ga_restart_after", f"is {r!r}; expected a whole number >= 1 or None")
-        for name, low in (("hang_factor", 1.0), ("hang_grace_s", 0.0)):
+        for name, low in (("hang_factor", 0.0), ("hang_grace_s", 0.0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v)
                                            and v >= low):
@@ -213,6 +215,8 @@ def run_unit(case: int, seed: int, method: str, time_limit: float | None, n_jobs
                model=MODEL_OF.get(method, "routing"),
                cap=inst.max_tasks_per_robot, scenario="fire" if fire else "uniform",
                time_limit_s=time_limit, wall_s=wall, error="")
+    # a unit cut short by a stop request is no measurement: the parent does not cache it
+    row["interrupted"] = bool(res.info.get("interrupted", False))
     return {"row": row,
             "routes": res.solution.to_lists() if res.solution is not None else None,
             "history": [list(h) for h in res.history]}
@@ -265,22 +269,56 @@ def _key(case: int, seed: int, method: str, params: dict[str, Any]) -> str:
     return f"case{case}-seed{seed}-{method}-{hashlib.sha1(blob.encode()).hexdigest()[:10]}"
 
 
+#: Statuses a cached row may have: the four of mrta_opt.status and the harness's own failures
+#: (error rows are never cached).
+_CACHED_STATUSES = {s.value for s in Status} | {"hung", "crashed"}
+
+
+def _entry_holds(entry: Any, case: int, seed: int, method: str) -> bool:
+    """Whether a cache entry is whole and true: its row names this unit, and its routes, when
+    it has any, are feasible on the instance at the cost the row states."""
+    if not isinstance(entry, dict):
+        return False
+    row, routes, history = entry.get("row"), entry.get("routes"), entry.get("history")
+    if not isinstance(row, dict) or not isinstance(history, list):
+        return False
+    if (row.get("case"), row.get("seed"), row.get("method")) != (case, seed, method):
+        return False
+    if row.get("status") not in _CACHED_STATUSES or row.get("interrupted"):
+        return False
+    if routes is None:
+        return row.get("cost") is None
+    cost = row.get("cost")
+    if row.get("checked") is not True or isinstance(cost, bool) or not isinstance(
+            cost, int | float):
+        return False
+    try:
+        ev = evaluate(_instance_for(case, seed, method in FIRE_METHODS), Solution(routes))
+    except InputError:
+        return False
+    return ev.feasible and abs(ev.cost - cost) <= 1e-6 * abs(ev.cost) + 1e-9
+
+
 @dataclass
 class _Cache:
     folder: Path
     hits: int = 0
     entries: dict[str, dict[str, Any]] = field(default_factory=dict)
 
-    def get(self, key: str) -> dict[str, Any] | None:
+    def get(self, key: str, unit: tuple[int, int, str]) -> dict[str, Any] | None:
+        """The cached entry of ``unit``, or ``None`` when it is missing, damaged or false."""
         p = self.folder / f"{key}.json"
-        if p.exists():
-            try:
-                entry: dict[str, Any] = read_json(p)
-                self.hits += 1
-                return entry
-            except InputError:
-                return None  # a damaged cache file is simply redone
-        return None
+        if not p.exists():
+            return None
+        try:
+            entry = read_json(p)
+        except InputError:
+            return None  # truncated or not JSON: simply redone
+        if not _entry_holds(entry, *unit):
+            return None  # hand-edited, or from other code: redone, not trusted
+        self.hits += 1
+        result: dict[str, Any] = entry
+        return result
 
     def put(self, key: str, entry: dict[str, Any]) -> None:
         write_json(self.folder / f"{key}.json", entry)
@@ -293,6 +331,20 @@ def _failure(case: int, seed: int, method: str, time_limit: float | None, error:
                     "n_tasks": n_t, "n_robots": n_a, "time_limit_s": time_limit,
                     "checked": False, "error": error[:800]},
             "routes": None, "history": []}
+
+
+class RunInterrupted(Exception):
+    """A stop request (Ctrl-C, SIGTERM) ended :func:`run` between or during units.
+
+    Attributes
+    ----------
+    kept, total
+        Units whose rows are in the cache (a rerun skips them), and units in the run.
+    """
+
+    def __init__(self, kept: int, total: int) -> None:
+        self.kept, self.total = kept, total
+        super().__init__(f"interrupted; {kept} of {total} rows kept; rerun to resume")
 
 
 def run(config: RunConfig | None = None, out: str | Path | None = "results",
@@ -310,6 +362,13 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
         Show a progress bar with an ETA on stderr.
     log
         Where one-line notes go (default: stderr).
+
+    Raises
+    ------
+    RunInterrupted
+        On a stop request (:mod:`mrta_opt.interrupt`; the command line turns Ctrl-C and
+        SIGTERM into one): the unit running is abandoned, finished units stay cached, and no
+        table is written.
     """
     from tqdm.auto import tqdm
 
@@ -326,8 +385,11 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
     code = _fingerprint(versions)
     bar = tqdm(total=len(units), disable=not progress, unit="run", file=sys.stderr,
                dynamic_ncols=True)
+    kept = 0
     try:
         for case, seed, method in units:
+            if interrupt.requested():
+                raise RunInterrupted(kept, len(units))
             bar.set_description(f"case {case} seed {seed} {method:<13}")
             tl = cfg.time_limit_for(method)
             extra: dict[str, Any] = {}
@@ -345,13 +407,30 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
                       **{k: v for k, v in extra.items() if k != "warm_start"},
                       "warm_cost": _best_cost(entries, case, seed) if method == "milp" else None}
             key = _key(case, seed, method, params)
-            entry = cache.get(key) if cache is not None else None
+            entry = cache.get(key, (case, seed, method)) if cache is not None else None
             if entry is None:
-                entry = _run_guarded(worker, cfg, case, seed, method, tl, extra)
-                if cache is not None and entry["row"].get("status") != "error":
+                got = _run_guarded(worker, cfg, case, seed, method, tl, extra)
+                if got is None or interrupt.requested():
+                    raise RunInterrupted(kept, len(units))  # the unit's row is not kept
+                entry = got
+                if entry["row"].get("interrupted"):
+                    # the worker alone was signalled: a cut-short row, recorded but not cached
+                    worker.kill()
+                    entry["row"]["status"], entry["row"]["error"] = "interrupted", (
+                        "the worker was interrupted; rerun to redo")
+                elif cache is not None and entry["row"].get("status") != "error":
                     cache.put(key, entry)
+                    kept += 1
+            elif cache is not None:
+                kept += 1
             entries[(case, seed, method)] = entry
             bar.update(1)
+    except KeyboardInterrupt:  # a second Ctrl-C, or one outside interrupt.handling()
+        worker.kill()
+        raise RunInterrupted(kept, len(units)) from None
+    except RunInterrupted:
+        worker.kill()  # a unit may still be running: do not wait for it
+        raise
     finally:
         bar.close()
         worker.close()
@@ -367,13 +446,28 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
     return df
 
 
+#: Seconds between two looks at the stop flag while a unit runs in the worker.
+_POLL_S = 0.1
+
+
 def _run_guarded(worker: _Worker, cfg: RunConfig, case: int, seed: int, method: str,
-                 tl: float | None, extra: dict[str, Any]) -> dict[str, Any]:
+                 tl: float | None, extra: dict[str, Any]) -> dict[str, Any] | None:
+    """The unit's entry, a failure entry, or ``None`` when a stop was requested meanwhile."""
     budget = cfg.hang_factor * (tl or 10.0) + cfg.hang_grace_s
     try:
         fut = worker.submit(run_unit, case, seed, method, tl, cfg.n_jobs, dict(extra))
-        result: dict[str, Any] = fut.result(timeout=budget)
-        return result
+        t_end = time.monotonic() + budget
+        while True:
+            # in slices: the signal handler only sets a flag, and a unit may run for minutes
+            try:
+                result: dict[str, Any] = fut.result(timeout=max(0.0, min(
+                    _POLL_S, t_end - time.monotonic())))
+                return result
+            except FutureTimeout:
+                if interrupt.requested():
+                    return None
+                if time.monotonic() >= t_end:
+                    raise
     except FutureTimeout:
         worker.kill()
         return _failure(case, seed, method, tl, f"killed after {budget:.0f} s (hung)", "hung")
@@ -502,15 +596,22 @@ def config_from_args(a: argparse.Namespace) -> RunConfig:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``python -m mrta_opt.compare``; returns the exit status."""
+    """Run ``python -m mrta_opt.compare``; returns the exit status (130 when interrupted)."""
     a = build_parser().parse_args(argv)
     try:
         cfg = config_from_args(a)
         t0 = time.perf_counter()
-        df = run(cfg, out=a.out, progress=not a.no_progress)
+        with interrupt.handling():
+            df = run(cfg, out=a.out, progress=not a.no_progress)
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except RunInterrupted as e:
+        print(e, file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:  # while the tables were written: they are atomic
+        print("interrupted; rerun to resume", file=sys.stderr)
+        return 130
     failed = df[df["status"].isin(["error", "hung", "crashed"])] if not df.empty else df
     print(f"{len(df)} rows in {time.perf_counter() - t0:.0f} s; "
           f"{len(failed)} failed; tables and figures in {a.out}/ (report.md)")

@@ -116,3 +116,35 @@ def test_bad_arguments_exit_2(tmp_path: Path, capsys) -> None:
     assert main(["--n-jobs", "0", "--out", str(tmp_path / "x")]) == 2
     assert "n_jobs: is 0" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("damage", ["truncated", "no_row", "no_status", "cost_edited",
+                                    "routes_edited", "not_a_dict"])
+def test_a_damaged_cache_entry_is_redone(tmp_path: Path, damage: str) -> None:
+    """A truncated or hand-edited cache entry is not trusted (no KeyError, no false row): the
+    unit is solved again and the table is what a clean run gives."""
+    import json
+
+    cfg = RunConfig(cases=(1,), seeds=(0,), methods=("nearest",))
+    first = run(cfg, out=tmp_path, progress=False)
+    (entry,) = (tmp_path / ".cache").glob("*.json")
+    data = json.loads(entry.read_text())
+    if damage == "truncated":
+        entry.write_text(entry.read_text()[:40])
+    else:
+        if damage == "no_row":
+            del data["row"]
+        elif damage == "no_status":
+            del data["row"]["status"]
+        elif damage == "cost_edited":
+            data["row"]["cost"] = 1.0
+        elif damage == "routes_edited":
+            data["routes"][0] = data["routes"][0][1:]  # a task dropped: infeasible
+        else:
+            data = [data]
+        entry.write_text(json.dumps(data))
+    notes: list[str] = []
+    second = run(cfg, out=tmp_path, progress=False, log=notes.append)
+    assert not any("already done" in n for n in notes)
+    assert second["cost"].tolist() == first["cost"].tolist()
+    assert json.loads(entry.read_text())["row"]["cost"] == first["cost"].iloc[0]
