@@ -17,6 +17,9 @@ The API is small, and it is shared by every method and engine:
     Install the handler for SIGINT and SIGTERM for a block, with the flag cleared on entry and on
     exit. A second signal inside the block raises KeyboardInterrupt, so a method that never
     polls can still be stopped.
+``restore_ctrl_c()``
+    Around a compiled call: without :func:`handling`, a Ctrl-C inside numba code surfaces as
+    that SystemError; this turns it back into the KeyboardInterrupt it is.
 ``shared()`` / ``watching(token)``
     For worker processes: the parent opens ``shared()``, hands the token it yields to each job,
     and the job runs inside ``watching(token)``. From then on ``requested()`` in the worker
@@ -35,7 +38,7 @@ import threading
 from collections.abc import Iterator
 from types import FrameType
 
-__all__ = ["clear", "handling", "request", "requested", "shared", "watching"]
+__all__ = ["clear", "handling", "request", "requested", "restore_ctrl_c", "shared", "watching"]
 
 _flag = False
 #: Stop files this process creates on request(): one per open shared() block.
@@ -83,6 +86,7 @@ def handling(signals: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTER
     """Turn ``signals`` into a stop request for the duration of the block.
 
     The flag is cleared on entry and on exit, so check :func:`requested` inside the block.
+    A signal the process ignores (``nohup``, a background job of a script) stays ignored.
     Outside the main thread, where Python cannot install signal handlers, the block runs with
     the handlers unchanged.
     """
@@ -90,13 +94,30 @@ def handling(signals: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTER
         yield
         return
     clear()
-    previous = {s: signal.signal(s, _handler) for s in signals}
+    previous = {s: signal.signal(s, _handler) for s in signals
+                if signal.getsignal(s) is not signal.SIG_IGN}
     try:
         yield
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
         clear()
+
+
+@contextlib.contextmanager
+def restore_ctrl_c() -> Iterator[None]:
+    """Re-raise a KeyboardInterrupt that a compiled (numba) call wrapped in SystemError."""
+    try:
+        yield
+    except SystemError as e:
+        cause: BaseException | None = e
+        for _ in range(20):  # numba nests a few SystemErrors around the interrupt
+            if cause is None or isinstance(cause, KeyboardInterrupt):
+                break
+            cause = cause.__cause__ or cause.__context__
+        if isinstance(cause, KeyboardInterrupt):
+            raise KeyboardInterrupt from None
+        raise
 
 
 @contextlib.contextmanager

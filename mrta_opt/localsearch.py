@@ -751,8 +751,10 @@ def improve_routes(
     state = np.array([0.0, float(p.ils_iterations), start, start, 0.0])
     flags = p.flags()
     # the first call does the descent and no rounds, to record its cost
-    _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,
-            p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt, best_rl)
+    with interrupt.restore_ctrl_c():
+        _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,
+                p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt,
+                best_rl)
     descent = float(state[3])
     done = 0
     trace: list[tuple[int, float]] = [(0, float(state[2]))]
@@ -762,9 +764,10 @@ def improve_routes(
         if interrupt.requested():  # the best route set so far is always complete
             break
         step = min(chunk, p.ils_iterations - done)
-        _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, step,
-                p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt,
-                best_rl)
+        with interrupt.restore_ctrl_c():
+            _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng,
+                    step, p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state,
+                    best_rt, best_rl)
         done += step
         trace.append((done, float(state[2])))
     best = RouteState(best_rt, best_rl)

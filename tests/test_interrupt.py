@@ -114,6 +114,17 @@ def test_handling_turns_signals_into_the_flag_and_restores_them() -> None:
     assert not interrupt.requested()
 
 
+def test_an_ignored_signal_stays_ignored() -> None:
+    """Under nohup (SIGINT ignored) handling() does not start catching it."""
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with interrupt.handling():
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 def test_a_shared_token_carries_the_stop_to_another_process() -> None:
     """A process watching the parent's token sees request() and clear() there."""
     code = ("import sys, time; from mrta_opt import interrupt\n"
@@ -245,3 +256,21 @@ def test_ctrl_c_in_compare_keeps_finished_rows(tmp_path: Path) -> None:
     assert err.strip().splitlines() == ["interrupted; 1 of 2 rows kept; rerun to resume"]
     assert not (tmp_path / "runs.csv").exists()
     assert [p.name for p in cache.glob("*.json")] == [next(cache.glob("*nearest*")).name]
+
+
+def test_ctrl_c_in_a_ga_from_python_is_a_keyboard_interrupt() -> None:
+    """Without the command line's handler, a Ctrl-C inside the compiled GA is the plain
+    KeyboardInterrupt Python users expect, not "SystemError: CPUDispatcher(...) returned a
+    result with an exception set"."""
+    code = ("from mrta_opt import solve, uniform\n"
+            "inst = uniform(600, 3, seed=0)\n"
+            "solve(uniform(12, 2, seed=0), 'ga', time_limit=0.2)\n"
+            "print('ready', flush=True)\n"
+            "solve(inst, 'ga', time_limit=60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert err.strip().splitlines()[-1] == "KeyboardInterrupt" and "SystemError" not in err

@@ -330,8 +330,9 @@ def solve_route(
         steps = pace.limit(min(safe_steps(crit, state), prm.max_iterations - it))
         out = np.empty(steps)
         t_call = time.perf_counter()
-        pop, fit = _generations(pop, fit, dist, closed, rng, steps, prm.n_children,
-                                prm.n_mutants, prm.tournament_size, w_swap, w_rev, out)
+        with interrupt.restore_ctrl_c():
+            pop, fit = _generations(pop, fit, dist, closed, rng, steps, prm.n_children,
+                                    prm.n_mutants, prm.tournament_size, w_swap, w_rev, out)
         pace.took(steps, time.perf_counter() - t_call)
         better = np.flatnonzero(np.diff(out, prepend=best) < 0)
         if better.size:

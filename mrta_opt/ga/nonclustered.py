@@ -433,9 +433,10 @@ def solve_ga(
         steps = pace.limit(steps)
         out = np.empty(steps)
         t_call = time.perf_counter()
-        ca_pop, ct_pop, fit, done = _generations(
-            ca_pop, ct_pop, fit, robots, tasks, cap, closed, rng, steps, prm.n_children,
-            prm.n_mutants, prm.tournament_size, w_swap, w_rev, float(p_ca), goal, out)
+        with interrupt.restore_ctrl_c():
+            ca_pop, ct_pop, fit, done = _generations(
+                ca_pop, ct_pop, fit, robots, tasks, cap, closed, rng, steps, prm.n_children,
+                prm.n_mutants, prm.tournament_size, w_swap, w_rev, float(p_ca), goal, out)
         pace.took(done, time.perf_counter() - t_call)
         out = out[:done]
         better = np.flatnonzero(np.diff(out, prepend=epoch_best) < 0)
