@@ -110,3 +110,17 @@ def test_calibrate_unknown_argument_is_one_line_exit_2(tmp_path, capsys) -> None
     assert cli(["calibrate-ga", "--bogus", "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--bogus" in err[0] and not out.exists()
+
+
+def test_calibrate_checks_its_output_before_calibrating(tmp_path, capsys) -> None:
+    """-o naming a folder: exit 2 at once with one line, before minutes of calibration."""
+    import time
+
+    from mrta_opt.__main__ import main as cli
+
+    t0 = time.perf_counter()
+    assert cli(["calibrate-ga", "--seeds", "50", "--max-iterations", "5000",
+                "-o", str(tmp_path)]) == 2
+    assert time.perf_counter() - t0 < 5
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is a folder" in err[0]

@@ -68,3 +68,10 @@ def test_bad_weights_files(tmp_path, content, field) -> None:
     with pytest.raises(InputError) as e:
         load_weights(path)
     assert e.value.field == field and e.value.source == str(path)
+
+
+def test_train_checks_its_output_before_training(tmp_path, capsys) -> None:
+    """-o naming a folder: exit 2 with one line naming the output, and no training run."""
+    assert cli(["train-mmp", "-o", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "output:" in err[0] and "is a folder" in err[0]

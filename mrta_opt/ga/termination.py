@@ -387,13 +387,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("calibrate-ga: error: task counts must be >= 2; seeds, max-iterations >= 1; "
               "degree >= 0; margin > 0; quantile in [0, 1]", file=sys.stderr)
         return 2
+    from ..io import check_output_path, write_json
+
+    try:
+        check_output_path(args.output)  # before the calibration, which takes minutes
+    except InputError as e:
+        print(f"calibrate-ga: error: {e}", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     data = calibrate(counts, range(args.seeds), max_iterations=args.max_iterations,
                      degree=args.degree, quantile=args.quantile, margin=args.margin,
                      progress=True)
     data["runtime_s"] = round(time.perf_counter() - t0, 3)
-    from ..io import write_json
-
     out = Path(args.output)
     write_json(out, data)  # atomic; an unwritable path is an InputError (exit 2)
     coef = ", ".join(f"{c:.6g}" for c in data["coefficients"])

@@ -129,6 +129,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("error: tau and lam must be finite", file=sys.stderr)
         return 2
     try:
+        from ..io import check_output_path
+
+        check_output_path(a.output)  # before training, so a bad -o wastes no run
         cfg = TrainConfig(n_demos=a.n_demos, n_tasks=a.tasks, n_robots=a.robots, seed=a.seed,
                           tau=a.tau, max_epochs=a.max_epochs, lam=a.lam,
                           loss_scale=a.loss_scale, step0=a.step0)
