@@ -375,6 +375,14 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
     cfg = config or RunConfig()
     say = log or (lambda s: print(s, file=sys.stderr))
     out_dir = Path(out) if out is not None else None
+    if out_dir is not None:
+        from .io import check_output_path
+
+        # before the first unit, not when its row is cached: --out naming a file, or a folder
+        # this process cannot write to, is bad input
+        if out_dir.exists() and not out_dir.is_dir():
+            raise InputError("out", f"{str(out_dir)!r} is a file; expected a folder")
+        check_output_path(out_dir / ".cache" / "probe.json", field="out")
     cache = _Cache(out_dir / ".cache") if out_dir is not None else None
     routing = [m for m in cfg.methods if m not in FIRE_METHODS]
     fire = [m for m in cfg.methods if m in FIRE_METHODS]

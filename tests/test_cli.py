@@ -355,3 +355,12 @@ def test_evaluate_accepts_a_true_optimal_claim(tmp_path: Path, inst_file: Path, 
     data["lower_bound"] = data["cost"] * 0.99
     sol.write_text(json.dumps(data))
     assert main(["evaluate", str(inst_file), str(sol)]) == 1
+
+
+def test_assignment_writes_its_model_file(tmp_path: Path, inst_file: Path) -> None:
+    """--write-model with assignment: the file exists afterwards and info names it."""
+    model, sol = tmp_path / "m.lp", tmp_path / "s.json"
+    assert main(["solve", str(inst_file), "--method", "assignment", "--write-model", str(model),
+                 "-o", str(sol)]) == 0
+    assert model.stat().st_size > 0
+    assert json.loads(sol.read_text())["info"]["model_file"] == str(model)

@@ -116,6 +116,11 @@ def test_bad_arguments_exit_2(tmp_path: Path, capsys) -> None:
     assert main(["--n-jobs", "0", "--out", str(tmp_path / "x")]) == 2
     assert "n_jobs: is 0" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+    (tmp_path / "f").write_text("a file")
+    t0 = time.perf_counter()
+    assert main(["--methods", "ortools", "--out", str(tmp_path / "f"), "--no-progress"]) == 2
+    assert time.perf_counter() - t0 < 5  # refused before any unit ran
+    assert "out: " in capsys.readouterr().err and (tmp_path / "f").read_text() == "a file"
 
 
 @pytest.mark.parametrize("damage", ["truncated", "no_row", "no_status", "cost_edited",

@@ -124,3 +124,13 @@ def test_calibrate_checks_its_output_before_calibrating(tmp_path, capsys) -> Non
     assert time.perf_counter() - t0 < 5
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "is a folder" in err[0]
+
+
+def test_a_rule_file_nested_too_deep_is_an_input_error(tmp_path) -> None:
+    """A calibration file of 100,000 nested arrays: InputError naming the file, no
+    RecursionError."""
+    p = tmp_path / "rule.json"
+    p.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(InputError) as info:
+        load_rule(p)
+    assert str(p) in str(info.value)

@@ -15,6 +15,7 @@ its start (always the closest unvisited task of its own set next); ``evaluate()`
 from __future__ import annotations
 
 import math
+import os
 import time
 import warnings
 from typing import Any
@@ -22,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InputError
 from ..instance import Instance
 from ..result import Result
 from ..seeds import HIGHS_SEED_LIMIT, native_seed
@@ -152,6 +154,11 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
             "cvxpy_status": str(prob.status), "solver_error": solver_error,
             "solver_warnings": sorted({str(w.message) for w in caught})}
     if opts.write_model is not None:
+        # HiGHS writes it during the solve and reports nothing if it cannot: look for it (the
+        # path was checked before the solve, so this is a disk that failed meanwhile)
+        if not os.path.isfile(opts.write_model):
+            raise InputError("write_model", f"is {opts.write_model!r}; HiGHS did not write the "
+                                            "model there")
         info["model_file"] = opts.write_model
     return Result("assignment", status, solution, lower_bound=None,
                   runtime_s=time.perf_counter() - t0, stage_times={"solve": solve_s},

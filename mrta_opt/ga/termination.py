@@ -272,8 +272,10 @@ def load_rule(path: str | Path) -> PolynomialIterations:
         coef = tuple(float(c) for c in data["coefficients"])
         return PolynomialIterations(coef, int(data.get("min_iterations", 20)),
                                     int(data.get("max_iterations", 20_000)))
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise InputError("ga_termination", f"cannot read {p}: {exc}", source=str(p)) from None
+    except (OSError, ValueError, KeyError, TypeError, RecursionError) as exc:
+        # RecursionError: JSON nested too deep for Python's reader
+        raise InputError("ga_termination", f"cannot read {p}: {type(exc).__name__}: {exc}",
+                         source=str(p)) from None
 
 
 def default_rule() -> tuple[PolynomialIterations, str]:
