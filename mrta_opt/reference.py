@@ -26,6 +26,8 @@ __all__ = ["DEFAULT_TIME_LIMIT", "solve_ortools"]
 
 #: Seconds of guided local search when no time limit is given.
 DEFAULT_TIME_LIMIT = 10.0
+#: Longer time limits are cut to this (a century), well inside OR-Tools' protobuf Duration.
+MAX_TIME_LIMIT = 100 * 365.25 * 86400.0
 #: Distances are multiplied by this before rounding to int64 (sub-millimetre on a 500 box).
 SCALE = 1000.0
 #: The longest arc gets at least this many integer steps, whatever the coordinates' scale.
@@ -111,7 +113,9 @@ def solve_ortools(
         routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     )
     limit = DEFAULT_TIME_LIMIT if time_limit is None else float(time_limit)
-    params.time_limit.FromMilliseconds(max(1, int(limit * 1000)))
+    # a protobuf Duration holds at most 10,000 years; a longer limit (1e300 s) raised
+    # ValueError, and any limit that long means "until the search ends" anyway
+    params.time_limit.FromMilliseconds(max(1, int(min(limit, MAX_TIME_LIMIT) * 1000)))
     if solution_limit is not None:
         if (isinstance(solution_limit, bool) or not isinstance(solution_limit, int)
                 or solution_limit < 1):

@@ -60,3 +60,10 @@ def test_coordinate_scale_does_not_change_the_search(case1: Instance, factor: fl
     a = solve(case1, "ortools", time_limit=30, solution_limit=50)
     b = solve(scaled, "ortools", time_limit=30, solution_limit=50)
     assert b.cost == pytest.approx(a.cost * factor, rel=1e-3)  # type: ignore[operator]
+
+
+def test_a_huge_time_limit_is_no_error(case1: Instance) -> None:
+    """time_limit=1e300 (which solve() accepts) runs; it once overflowed OR-Tools' Duration."""
+    res = solve(case1, "ortools", time_limit=1e300, solution_limit=20)
+    assert res.checked and res.status is Status.FEASIBLE
+    assert res.info["time_limit_s"] == 1e300
