@@ -343,11 +343,22 @@ def read_solution(path: str | os.PathLike[str], instance: Instance | None = None
 
 
 def write_solution(result: Result, instance: Instance, path: str | os.PathLike[str]) -> None:
-    """Write a result as a solution file, atomically."""
+    """Write a result's solution as a solution file, atomically.
+
+    Raises
+    ------
+    InputError
+        When the result carries no solution (``no_solution``, ``infeasible``): nothing is
+        written and an existing file is kept.
+    """
     if not isinstance(result, Result):
         raise InputError("result", f"is a {type(result).__name__}; expected a Result")
     if not isinstance(instance, Instance):
         raise InputError("instance", f"is a {type(instance).__name__}; expected an Instance")
+    if result.solution is None:
+        # a file of "routes": null is no solution file: read_solution and evaluate reject it
+        raise InputError("result", f"has status {result.status.value} and no routes; there is "
+                                   "no solution to write")
     write_json(path, _finite(result.to_solution_dict(instance.name)))
 
 

@@ -306,3 +306,13 @@ def test_check_output_path_refuses_what_cannot_be_written(tmp_path: Path) -> Non
                           create_folders=False)
     assert info.value.field == "write_model"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d", "inst.json", "link.json", "ro.json"]
+
+
+def test_a_result_without_routes_is_not_written(tmp_path: Path) -> None:
+    """write_solution refuses a no_solution result (its file would be unreadable) and leaves
+    the previous file alone."""
+    p = tmp_path / "s.json"
+    p.write_text("previous")
+    with pytest.raises(InputError, match="no solution to write") as info:
+        write_solution(Result("milp", Status.NO_SOLUTION), paper_case(1), p)
+    assert info.value.field == "result" and p.read_text() == "previous"
