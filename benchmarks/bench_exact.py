@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> None:
         for flow in ("auto", "late"):  # the default ("off" when warm-started), and the other
             t0 = time.perf_counter()
             res = solve(inst, "milp", time_limit=tl, threads=a.threads, warm_start=warm.solution,
-                        flow=flow)
+                        flow=flow, engine="highs")
             wall = time.perf_counter() - t0
             print(_row(f"case {case} flow={flow}", res, wall) + f"  {source} {wc:.2f}",
                   flush=True)

@@ -112,14 +112,15 @@ def _make(n_t: int, n_a: int, seed: int, cap_rule: str, closed: bool) -> Instanc
 @pytest.mark.parametrize(("n_t", "n_a", "seed", "cap_rule", "closed"), _tiny_cases())
 def test_milp_matches_brute_force(n_t: int, n_a: int, seed: int, cap_rule: str,
                                   closed: bool) -> None:
-    """On tiny instances the MILP's proven optimum equals the exhaustive optimum.
+    """On tiny instances the HiGHS engine's proven optimum equals the exhaustive optimum.
 
     The cases cycle through the three flow modes, so the pure cut loop (cuts at integer
-    points, repeated MIP rounds) and both ways of adding the flow rows are checked.
+    points, repeated MIP rounds) and both ways of adding the flow rows are checked. The SCIP
+    engine's run of the same cases is in ``test_scip_engine.py``.
     """
     inst = _make(n_t, n_a, seed, cap_rule, closed)
     flow = ("off", "on", "late")[(seed // 2) % 3]
-    res = solve(inst, "milp", mip_rel_gap=0.0, flow=flow)
+    res = solve(inst, "milp", mip_rel_gap=0.0, flow=flow, engine="highs")
     expected = brute_force_optimum(inst)
     assert res.status is Status.OPTIMAL
     assert res.checked

@@ -83,7 +83,11 @@ _log = logging.getLogger(__name__)
 _INT_TOL = 1e-5
 _FLOW_MAX_TASKS = 80
 _VIOL_TOL = 1e-4
-_EXTRA = {"interrupt_infeasible": (bool, False), "root_rounds": (int, 200),
+#: A cut: ``("S", task set)``, ``("W", task set)`` or ``("P", [end start, *path])``.
+Cut = tuple[str, NDArray[np.int64]]
+
+_EXTRA = {"engine": (str, "auto"), "flow_every": (int, 0), "scip_params": (dict, None),
+          "interrupt_infeasible": (bool, False), "root_rounds": (int, 200),
           "heuristic": (str, "nearest+ls"), "flow": (str, "auto"),
           "highs_options": (dict, None)}
 
@@ -256,51 +260,34 @@ class _Model:
         e = v[lay.e0: lay.n_arcs].reshape(lay.n_t, -1)
         return y, x, e
 
-    def queue_set_cut(self, members: NDArray[np.int64]) -> bool:
-        """Queue the cut "routes enter ``members`` at least r(S) times"; False if already known."""
-        key = b"S" + np.sort(members).astype(np.int64).tobytes()
-        if key in self.cut_keys:
-            return False
-        self.cut_keys.add(key)
-        lay, n_t, s = self.lay, self.lay.n_t, len(members)
-        r = sep.required_entries(s, self.cap)
-        if s * s <= s * (lay.n_a + n_t - s):  # the sparser of two equivalent forms
-            jj, kk = np.meshgrid(members, members, indexing="ij")
-            mask = jj != kk
-            self.pending.add(lay.x(jj[mask], kk[mask]), 1.0, -np.inf, float(s - r))
-        else:
+    def cut_row(self, cut: Cut) -> tuple[NDArray[np.int64], NDArray[np.float64], float, float]:
+        """The row ``lo <= val . v[idx] <= hi`` of a cut, over the full arc columns.
+
+        ``("S", S)``: the routes enter ``S`` at least ``r(S)`` times; ``("W", S)``: the weighted
+        capacity cut ``L y(D, S) + (L - 1) x(S', S) >= |S|``; ``("P", [h, *path])``: closed
+        routes, no route runs ``path`` and ends at start ``h`` unless it left from ``h``. Of
+        two equivalent forms (through the degree equations) the sparser is written.
+        """
+        kind, members = cut
+        lay, n_t, cap = self.lay, self.lay.n_t, self.cap
+        if kind == "P":
+            end, p = int(members[0]), np.asarray(members[1:], dtype=np.int64)
+            others = np.array([i for i in range(lay.n_a) if i != end], dtype=np.int64)
+            idx = np.concatenate([lay.y(others, p[0]), lay.x(p[:-1], p[1:]), [lay.e(p[-1], end)]])
+            return idx, np.ones(len(idx)), -np.inf, float(len(p))
+        s = len(members)
+        if kind == "S":
+            r = sep.required_entries(s, cap)
+            if s * s <= s * (lay.n_a + n_t - s):
+                jj, kk = np.meshgrid(members, members, indexing="ij")
+                mask = jj != kk
+                idx = lay.x(jj[mask], kk[mask])
+                return idx, np.ones(len(idx)), -np.inf, float(s - r)
             outside = np.setdiff1d(np.arange(n_t), members)
             ii, jj = np.meshgrid(np.arange(lay.n_a), members, indexing="ij")
             oo, mm = np.meshgrid(outside, members, indexing="ij")
             idx = np.concatenate([lay.y(ii, jj).ravel(), lay.x(oo, mm).ravel()])
-            self.pending.add(idx, 1.0, float(r), np.inf)
-        return True
-
-    def queue_path_cut(self, start: int, path: Sequence[int], end: int) -> bool:
-        """Closed routes: forbid the route ``start -> path -> end`` when ``end != start``."""
-        key = b"P" + np.array([end, *path], dtype=np.int64).tobytes()
-        if key in self.cut_keys:
-            return False
-        self.cut_keys.add(key)
-        lay = self.lay
-        others = np.array([i for i in range(lay.n_a) if i != end], dtype=np.int64)
-        p = np.asarray(path, dtype=np.int64)
-        idx = np.concatenate([lay.y(others, p[0]), lay.x(p[:-1], p[1:]), [lay.e(p[-1], end)]])
-        self.pending.add(idx, 1.0, -np.inf, float(len(p)))
-        return True
-
-    def flush(self) -> int:
-        n = self.pending.flush(self.h)
-        self.n_cuts += n
-        return n
-
-    def queue_weighted_cut(self, members: NDArray[np.int64]) -> bool:
-        """Queue ``L y(D, S) + (L - 1) x(S', S) >= |S|`` (``separation.weighted_violation``)."""
-        key = b"W" + np.sort(members).astype(np.int64).tobytes()
-        if key in self.cut_keys:
-            return False
-        self.cut_keys.add(key)
-        lay, n_t, s, cap = self.lay, self.lay.n_t, len(members), self.cap
+            return idx, np.ones(len(idx)), float(r), np.inf
         ii, jj = np.meshgrid(np.arange(lay.n_a), members, indexing="ij")
         ys = lay.y(ii, jj).ravel()
         if s <= n_t - s:
@@ -309,32 +296,56 @@ class _Model:
             mask = aa != bb
             idx = np.concatenate([ys, lay.x(aa[mask], bb[mask])])
             val = np.concatenate([np.ones(len(ys)), np.full(int(mask.sum()), -(cap - 1.0))])
-            self.pending.add(idx, val, float((2 - cap) * s), np.inf)
-        else:
-            outside = np.setdiff1d(np.arange(n_t), members)
-            oo, mm = np.meshgrid(outside, members, indexing="ij")
-            xs = lay.x(oo, mm).ravel()
-            idx = np.concatenate([ys, xs])
-            val = np.concatenate([np.full(len(ys), float(cap)), np.full(len(xs), cap - 1.0)])
-            self.pending.add(idx, val, float(s), np.inf)
+            return idx, val, float((2 - cap) * s), np.inf
+        outside = np.setdiff1d(np.arange(n_t), members)
+        oo, mm = np.meshgrid(outside, members, indexing="ij")
+        xs = lay.x(oo, mm).ravel()
+        idx = np.concatenate([ys, xs])
+        val = np.concatenate([np.full(len(ys), float(cap)), np.full(len(xs), cap - 1.0)])
+        return idx, val, float(s), np.inf
+
+    def queue(self, cut: Cut) -> bool:
+        """Queue a cut for the next HiGHS solve; False if it was queued before."""
+        kind, members = cut
+        arr = members if kind == "P" else np.sort(members)
+        key = kind.encode() + np.asarray(arr, dtype=np.int64).tobytes()
+        if key in self.cut_keys:
+            return False
+        self.cut_keys.add(key)
+        idx, val, lo, hi = self.cut_row(cut)
+        self.pending.add(idx, val, lo, hi)
         return True
 
-    def separate_fractional(self, v: NDArray[np.float64], limit: int = 300,
-                            deadline: float = math.inf) -> int:
-        """Queue violated set cuts for an LP point; return how many were queued."""
+    def queue_set_cut(self, members: NDArray[np.int64]) -> bool:
+        """Queue the cut "routes enter ``members`` at least r(S) times"; False if already known."""
+        return self.queue(("S", np.asarray(members, dtype=np.int64)))
+
+    def flush(self) -> int:
+        n = self.pending.flush(self.h)
+        self.n_cuts += n
+        return n
+
+    def fractional_cuts(self, v: NDArray[np.float64], limit: int = 300,
+                        deadline: float = math.inf, exact_flow: bool = True) -> list[Cut]:
+        """Violated set and weighted cuts at an LP point, most violated first.
+
+        ``exact_flow=False`` skips the max-flow separators (one max-flow per task): the search
+        tree calls this at every node, where the cheap ones pay and the exact ones do not.
+        """
         y, x, _ = self.split(v)
         depot_in = y.sum(axis=0)
         cap, n_t = self.cap, self.lay.n_t
         capped = cap < n_t
         cands: list[NDArray[np.int64]] = list(sep.component_sets(x))
         cands += sep.greedy_sets(x, cap, deadline=deadline)
-        cands += sep.flow_sets(x, depot_in, None, deadline=deadline)
-        if capped:
-            cands += sep.flow_sets(x, depot_in, cap, deadline=deadline)
-            if cap > 1:
-                cands += sep.flow_sets(x, depot_in, cap, task_weight=(cap - 1) / cap,
-                                       deadline=deadline)
-        scored: list[tuple[float, int, NDArray[np.int64]]] = []
+        if exact_flow:
+            cands += sep.flow_sets(x, depot_in, None, deadline=deadline)
+            if capped:
+                cands += sep.flow_sets(x, depot_in, cap, deadline=deadline)
+                if cap > 1:
+                    cands += sep.flow_sets(x, depot_in, cap, task_weight=(cap - 1) / cap,
+                                           deadline=deadline)
+        scored: list[tuple[float, Cut]] = []
         seen: set[bytes] = set()
         for s in cands:
             key = s.tobytes()
@@ -343,24 +354,32 @@ class _Model:
             seen.add(key)
             d = sep.violation(s, x, cap)
             if d > _VIOL_TOL:
-                scored.append((d, 0, s))
+                scored.append((d, ("S", s)))
             if capped and cap > 1:
                 dw = sep.weighted_violation(s, x, depot_in, cap)
                 if dw > _VIOL_TOL:
-                    scored.append((dw, 1, s))
+                    scored.append((dw, ("W", s)))
         scored.sort(key=lambda t: -t[0])
-        n = 0
-        for _, kind, s in scored:
-            if n >= limit:
-                break
-            n += self.queue_weighted_cut(s) if kind else self.queue_set_cut(s)
-        return n
+        return [c for _, c in scored[:limit]]
 
-    def check_integer(self, v: NDArray[np.float64]) -> tuple[list[list[int]] | None, int]:
-        """Routes of an integer point if it is feasible, and how many cuts it gave (queued)."""
+    def separate_fractional(self, v: NDArray[np.float64], limit: int = 300,
+                            deadline: float = math.inf) -> int:
+        """Queue violated set cuts for an LP point; return how many were queued."""
+        cuts = self.fractional_cuts(v, limit=limit, deadline=deadline)
+        return sum(self.queue(c) for c in cuts)
+
+    def integer_cuts(self, v: NDArray[np.float64]) -> tuple[list[list[int]] | None,
+                                                            list[Cut]]:
+        """Routes of an integer point if it is feasible; else the cuts it violates.
+
+        Exact at integer points: every subtour, every route longer than ``L_t`` (its task set
+        and each window of ``L_t + 1`` consecutive tasks) and, for closed routes, every route
+        that ends at another robot's start gives a violated cut. A point that is not integral
+        (beyond ``1e-5``) gives ``(None, [])``.
+        """
         v = v[: self.lay.n_arcs]
         if np.max(np.abs(v - np.round(v)), initial=0.0) > _INT_TOL:
-            return None, 0
+            return None, []
         y, x, e = (np.round(a).astype(np.int64) for a in self.split(v))
         lay, cap = self.lay, self.cap
         succ = np.full(lay.n_t, -1, dtype=np.int64)
@@ -368,7 +387,7 @@ class _Model:
         succ[rows] = cols
         routes: list[list[int]] = [[] for _ in range(lay.n_a)]
         seen = np.zeros(lay.n_t, dtype=bool)
-        n_cuts, ok = 0, True
+        cuts: list[Cut] = []
         for i, j0 in zip(*np.nonzero(y), strict=True):
             j, route = int(j0), routes[int(i)]
             while j >= 0 and not seen[j]:
@@ -376,27 +395,28 @@ class _Model:
                 route.append(j)
                 j = int(succ[j])
             if len(route) > cap:
-                ok = False
                 arr = np.array(route, dtype=np.int64)
-                n_cuts += self.queue_set_cut(arr)
-                for a in range(len(arr) - cap):
-                    n_cuts += self.queue_set_cut(arr[a: a + cap + 1])
+                cuts.append(("S", arr))
+                cuts += [("S", arr[a: a + cap + 1]) for a in range(len(arr) - cap)]
             if lay.closed and route:
                 end = int(np.flatnonzero(e[route[-1]])[0]) if e[route[-1]].any() else int(i)
                 if end != int(i):
-                    ok = False
-                    n_cuts += self.queue_path_cut(int(i), route, end)
+                    cuts.append(("P", np.array([end, *route], dtype=np.int64)))
         left = np.flatnonzero(~seen)
         while left.size:
-            ok = False
             cycle, j = [], int(left[0])
             while j >= 0 and not seen[j]:
                 seen[j] = True
                 cycle.append(j)
                 j = int(succ[j])
-            n_cuts += self.queue_set_cut(np.array(cycle, dtype=np.int64))
+            cuts.append(("S", np.array(cycle, dtype=np.int64)))
             left = np.flatnonzero(~seen)
-        return (routes if ok else None), n_cuts
+        return (None if cuts else routes), cuts
+
+    def check_integer(self, v: NDArray[np.float64]) -> tuple[list[list[int]] | None, int]:
+        """Routes of an integer point if it is feasible, and how many cuts it gave (queued)."""
+        routes, cuts = self.integer_cuts(v)
+        return routes, sum(self.queue(c) for c in cuts)
 
     def columns_of(self, routes: Sequence[Sequence[int]]) -> NDArray[np.float64]:
         """The 0/1 column vector of a route set."""
@@ -543,10 +563,16 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
                       "nodes": 0, "mip_rel_gap": opts.mip_rel_gap})
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     stage: dict[str, float] = {}
+    engine = _engine(opts.extra["engine"])
     flow_opt = opts.extra["flow"]
     if flow_opt not in ("auto", "late", "on", "off"):
         raise InputError("option", f"flow is {flow_opt!r}; expected 'auto', 'late', 'on' or "
                                    "'off'")
+    if engine == "scip":
+        if flow_opt not in ("auto", "off"):
+            raise InputError("option", f"flow is {flow_opt!r}, but flow rows belong to engine "
+                                       "'highs'; engine 'scip' separates its cuts in the tree")
+        flow_opt = "off"
     if flow_opt == "auto":
         # measured (benchmarks/bench_exact.py, 2 threads, shared machine): flow rows on every
         # arc prove 60/8-80/10 in 10-50 s ("late": 60/8 18 s, 70/9 only 0.67% at 60 s); beyond
@@ -606,6 +632,11 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
 
     fixed = model.fix_by_reduced_cost(lp_bound, best_cost) if math.isfinite(best_cost) else 0
     info["fixed_by_reduced_cost"] = fixed
+    info["engine"] = engine
+    if engine == "scip":
+        return _finish_scip(model, opts, info, stage, t0, t1=time.perf_counter(),
+                            deadline=deadline, seed=seed, lb=lb, best_routes=best_routes,
+                            best_cost=best_cost, source=source)
     if flow_opt == "late" and not stop_requested():
         info["flow_arcs"] = model.add_flow()
     info["flow"] = flow_opt
@@ -707,9 +738,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     stage["branch_and_cut"] = time.perf_counter() - t1
     model.flush()
     if opts.write_model:
-        if h.writeModel(opts.write_model).name != "kOk":
-            raise InputError("write_model", f"is {opts.write_model!r}; HiGHS could not write "
-                                            "the model there")
+        _write_model(h, opts.write_model)
         info["model_file"] = opts.write_model
 
     if best_routes is not None:
@@ -731,6 +760,87 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
                  "mip_dual_bound": lb})
     return Result("milp", status, solution, lower_bound=lb if math.isfinite(lb) else None,
                   runtime_s=time.perf_counter() - t0, stage_times=stage, info=info)
+
+
+def _engine(name: Any) -> str:
+    """The engine an ``engine`` option names; ``"auto"`` is SCIP where it is installed."""
+    from . import scip
+
+    if name == "auto":
+        return "scip" if scip.available() else "highs"
+    if name not in ("scip", "highs"):
+        raise InputError("option", f"engine is {name!r}; expected 'scip', 'highs' or 'auto'")
+    if name == "scip" and not scip.available():
+        raise InputError("option", "engine is 'scip', but PySCIPOpt is not installed; "
+                                   "pip install pyscipopt, or use engine='highs'")
+    return str(name)
+
+
+def _finish_scip(model: _Model, opts: MipOptions, info: dict[str, Any],
+                 stage: dict[str, float], t0: float, t1: float, deadline: float, seed: int,
+                 lb: float, best_routes: list[list[int]] | None, best_cost: float,
+                 source: str) -> Result:
+    """Branch and cut in SCIP from the HiGHS root (see :mod:`.scip`), and the Result."""
+    from . import scip
+
+    model.flush()
+    out = scip.branch_and_cut(model, incumbent=best_routes, deadline=deadline, seed=seed,
+                              mip_rel_gap=opts.mip_rel_gap, node_limit=opts.mip_max_nodes,
+                              flow_every=opts.extra["flow_every"],
+                              scip_params=opts.extra["scip_params"],
+                              should_stop=stop_requested)
+    stage["branch_and_cut"] = time.perf_counter() - t1
+    root_cuts = model.n_cuts
+    if opts.write_model:
+        # every cut the tree needed is globally valid: with them the exported model's optimum
+        # is the routing optimum whenever SCIP proved it (each pruned leaf's LP holds them)
+        import highspy
+
+        for cut in out.cuts:
+            model.queue(cut)
+        model.flush()
+        n_int = model.lay.n_arcs
+        model.h.changeColsIntegrality(
+            n_int, np.arange(n_int, dtype=np.int32),
+            np.full(n_int, highspy.HighsVarType.kInteger.value, dtype=np.uint8))
+        _write_model(model.h, opts.write_model)
+        info["model_file"] = opts.write_model
+    if out.routes is not None and out.cost < best_cost - 1e-9:
+        best_routes, best_cost, source = out.routes, out.cost, "milp"
+    # SCIP's bound holds over the arcs that survived fixing; any solution using a fixed arc
+    # costs at least the incumbent the fixing was done with, which is >= best_cost
+    if math.isfinite(best_cost):
+        lb = max(lb, min(out.bound, best_cost))
+    else:
+        lb = max(lb, out.bound) if out.status != "infeasible" else lb
+    if best_routes is not None:
+        lb = min(lb, best_cost)
+        within = best_cost - lb <= opts.mip_rel_gap * abs(best_cost) + 1e-6
+        status = Status.OPTIMAL if within else Status.FEASIBLE
+        solution: Solution | None = Solution(best_routes)
+    elif out.status == "infeasible":
+        status, solution = Status.INFEASIBLE, None
+    else:
+        status, solution = Status.NO_SOLUTION, None
+    info.update({"objective": best_cost if best_routes is not None else None,
+                 "gap": (best_cost - lb) / lb if best_routes is not None and lb > 0 else None,
+                 "nodes": out.nodes, "cuts": root_cuts + len(out.cuts),
+                 "root_cuts": root_cuts, "tree_cuts": len(out.cuts),
+                 "scip_arcs": out.arcs,
+                 "scip_status": out.status, "limit": None if out.status in ("optimal",
+                 "gaplimit") else out.status, "incumbent_source": source,
+                 "mip_dual_bound": lb})
+    return Result("milp", status, solution, lower_bound=lb if math.isfinite(lb) else None,
+                  runtime_s=time.perf_counter() - t0, stage_times=stage, info=info)
+
+
+def _write_model(h: Any, path: str) -> None:
+    """Export the HiGHS model; a path HiGHS cannot write is an InputError.
+
+    HiGHS returns a warning, not an error, when it makes up row and column names.
+    """
+    if h.writeModel(path).name == "kError":
+        raise InputError("write_model", f"is {path!r}; HiGHS could not write the model there")
 
 
 def _scaled_run(instance: Instance, **kwargs: Any) -> Result:
