@@ -139,6 +139,21 @@ def _note_clamped(counts: dict[str, Any]) -> None:
               f"{cores()} cores available; using {cores()}", file=sys.stderr)
 
 
+#: Whether main() runs as the program (argv from the command line), not called from Python.
+_AS_PROCESS = False
+
+
+def _ignore_further_signals() -> None:
+    """The process is ending after a Ctrl-C: another one now could only interrupt an atexit
+    hook (a traceback) or kill it mid-exit, so SIGINT and SIGTERM are ignored from here on.
+    Only when main() is the program: a Python caller keeps its Ctrl-C."""
+    import signal
+
+    if _AS_PROCESS:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+
+
 def _same_path(a: str, b: str) -> bool:
     import os
 
@@ -171,6 +186,7 @@ def _solve(a: argparse.Namespace) -> int:
             write_solution(result, inst, a.output)  # atomic; a signal now only sets the flag
         stopped = stopped or interrupt.requested()
     if stopped:
+        _ignore_further_signals()
         if result.status.has_solution:
             print(result.summary())
             print(f"interrupted: wrote the best solution found so far ({result.status.value}, "
@@ -252,7 +268,13 @@ EXTRA_COMMANDS: dict[str, tuple[str, str]] = {
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    With ``argv=None`` (``python -m mrta_opt``, the ``mrta-opt`` script) main() is the
+    program, and after a Ctrl-C it ignores further signals while the process exits.
+    """
+    global _AS_PROCESS
+    _AS_PROCESS = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         if argv and argv[0] in EXTRA_COMMANDS:
@@ -271,6 +293,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         # outside a solve (reading, a second Ctrl-C, another command): nothing half-written,
         # since every writer is atomic
+        _ignore_further_signals()
         print("interrupted; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED
     except MemoryError as e:

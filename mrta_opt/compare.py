@@ -605,6 +605,9 @@ def config_from_args(a: argparse.Namespace) -> RunConfig:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``python -m mrta_opt.compare``; returns the exit status (130 when interrupted)."""
+    from . import __main__ as cli
+
+    cli._AS_PROCESS = argv is None  # see mrta_opt.__main__.main
     a = build_parser().parse_args(argv)
     try:
         cfg = config_from_args(a)
@@ -614,11 +617,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except RunInterrupted as e:
-        print(e, file=sys.stderr)
-        return 130
-    except KeyboardInterrupt:  # while the tables were written: they are atomic
-        print("interrupted; rerun to resume", file=sys.stderr)
+    except (RunInterrupted, KeyboardInterrupt) as e:
+        # a KeyboardInterrupt here came while the tables were written: they are atomic
+        from .__main__ import _ignore_further_signals
+
+        _ignore_further_signals()  # another Ctrl-C now could only break the exit
+        print(e if isinstance(e, RunInterrupted) else "interrupted; rerun to resume",
+              file=sys.stderr)
         return 130
     failed = df[df["status"].isin(["error", "hung", "crashed"])] if not df.empty else df
     print(f"{len(df)} rows in {time.perf_counter() - t0:.0f} s; "

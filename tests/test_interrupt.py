@@ -274,3 +274,29 @@ def test_ctrl_c_in_a_ga_from_python_is_a_keyboard_interrupt() -> None:
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert err.strip().splitlines()[-1] == "KeyboardInterrupt" and "SystemError" not in err
+
+
+@pytestmark_proc
+def test_repeated_ctrl_c_never_prints_a_traceback(tmp_path: Path, big_file: Path) -> None:
+    """Ctrl-C pressed four times in a row: exit 130 with one line, whichever moment the later
+    presses hit (the solve, the write, or the exit), and any file written is whole."""
+    out = tmp_path / "o.json"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "mrta_opt", "solve", str(big_file),
+                             "--method", "clustered-ga", "--time-limit", "60", "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    t_end = time.monotonic() + 120
+    while not _handler_installed(proc.pid):
+        assert proc.poll() is None and time.monotonic() < t_end
+        time.sleep(0.01)
+    time.sleep(0.5)
+    for gap in (0.05, 0.1, 0.3, 0.3):
+        if proc.poll() is not None:
+            break
+        proc.send_signal(signal.SIGINT)
+        time.sleep(gap)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err and err.startswith("interrupted")
+    if out.exists():
+        assert json.loads(out.read_text())["checked"]
