@@ -1,4 +1,9 @@
-"""Method ``milp``: the routing optimum of docs/PROBLEM.md as a branch-and-cut loop on HiGHS.
+"""Method ``milp``: the routing optimum of docs/PROBLEM.md, by branch and cut.
+
+Two engines share this module's model, root and cuts: ``scip`` (the default where PySCIPOpt is
+installed; :mod:`.scip`) takes the model after the root below and separates the cuts inside its
+search tree; ``highs`` runs the loop described under "The loop". Both start from the same
+incumbent (the warm start and the ``ils`` heuristic) and report the same kind of proven bound.
 
 Formulation (two-index, all depots merged for the cuts)
 --------------------------------------------------------
@@ -30,8 +35,8 @@ problem per round and lose the LP basis, while ``Highs.addRows`` keeps the model
 simplex warm-starts from the previous basis. The assignment model (:mod:`.assignment`), solved
 once, is written in cvxpy.
 
-The loop
---------
+The loop (engine ``highs``; ``scip`` shares step 1 and the fixing)
+----------------------------------------------------------------
 1. Root: the LP relaxation, with separated cuts added in rounds until none is violated or the
    bound stalls. Arcs whose reduced cost exceeds ``incumbent - bound`` are fixed to 0 (they
    cannot be in any solution better than the incumbent).
@@ -70,6 +75,7 @@ from ..constructive import nearest_routes
 from ..errors import InputError
 from ..instance import Instance
 from ..interrupt import requested as stop_requested
+from ..localsearch import LSParams, improve_routes
 from ..result import Result
 from ..solution import Solution, evaluate
 from ..status import Status
@@ -87,8 +93,9 @@ _VIOL_TOL = 1e-4
 Cut = tuple[str, NDArray[np.int64]]
 
 _EXTRA = {"engine": (str, "auto"), "flow_every": (int, 0), "scip_params": (dict, None),
+          "start_priority": (bool, True),
           "interrupt_infeasible": (bool, False), "root_rounds": (int, 200),
-          "heuristic": (str, "nearest+ls"), "flow": (str, "auto"),
+          "heuristic": (str, "ils"), "ils_rounds": (int, 20_000), "flow": (str, "auto"),
           "highs_options": (dict, None)}
 
 
@@ -601,19 +608,30 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
             raise InputError("warm_start", f"is infeasible: {ev.reason}")
         cands.append(("warm_start", [list(r) for r in warm_start.routes]))
     heuristic = opts.extra["heuristic"]
-    if heuristic not in ("nearest+ls", "nearest", "none"):
-        raise InputError("option", f"heuristic is {heuristic!r}; expected 'nearest+ls', "
-                                   "'nearest' or 'none'")
+    if heuristic not in ("ils", "nearest+ls", "nearest", "none"):
+        raise InputError("option", f"heuristic is {heuristic!r}; expected 'ils', "
+                                   "'nearest+ls', 'nearest' or 'none'")
     if mip and heuristic != "none":
         nr = nearest_routes(instance)
         if heuristic == "nearest+ls":
             ls_deadline = min(deadline, time.perf_counter() + 0.05 * (time_limit or 20.0))
             nr = _local_search(instance, nr, ls_deadline)
-        cands.append((heuristic, nr))
+        cands.append(("nearest" if heuristic == "ils" else heuristic, nr))
     for name, r in cands:
         c = model.route_cost(r)
         if c < best_cost - 1e-9:
             best_routes, best_cost, source = r, c, name
+    if mip and heuristic == "ils" and best_routes is not None and instance.n_tasks > 1:
+        # measured (Table 1 case 5, seed 0): 20,000 rounds from nearest find 4696.6 in 5.6 s,
+        # clustered-ls's 1,000 rounds 4743.2; a 1% better incumbent fixes more arcs and
+        # prunes more nodes than the same seconds of branching do
+        ils_deadline = min(deadline, time.perf_counter() + 0.2 * (time_limit or math.inf))
+        ils, _ = improve_routes(instance, best_routes, np.random.default_rng(seed),
+                                LSParams(ils_iterations=opts.extra["ils_rounds"]),
+                                deadline=ils_deadline if math.isfinite(ils_deadline) else None)
+        c = model.route_cost(ils)
+        if c < best_cost - 1e-9:
+            best_routes, best_cost, source = ils, c, f"{source}+ils"
     stage["heuristic"] = time.perf_counter() - t1
 
     t1 = time.perf_counter()
@@ -788,6 +806,7 @@ def _finish_scip(model: _Model, opts: MipOptions, info: dict[str, Any],
                               mip_rel_gap=opts.mip_rel_gap, node_limit=opts.mip_max_nodes,
                               flow_every=opts.extra["flow_every"],
                               scip_params=opts.extra["scip_params"],
+                              start_priority=opts.extra["start_priority"],
                               should_stop=stop_requested)
     stage["branch_and_cut"] = time.perf_counter() - t1
     root_cuts = model.n_cuts
@@ -880,16 +899,27 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
         - ``mip_max_nodes``: node limit per MIP round (deterministic, unlike time).
         - ``write_model``: export the final model, all cuts included, to ``.mps``/``.lp``; a
           relaxation whose optimum is the routing optimum whenever the status is ``optimal``.
-        - ``heuristic``: the starting incumbent; ``"nearest+ls"`` (default:
-          :func:`~mrta_opt.constructive.nearest_routes` improved by a short relocate/2-opt
-          search), ``"nearest"`` or ``"none"``.
-        - ``flow``: single-commodity flow rows (which make the model complete for open
+        - ``engine``: ``"scip"`` (branch and cut in SCIP, the cuts separated inside the tree;
+          :mod:`.scip`), ``"highs"`` (HiGHS, the cuts added between whole MIP rounds), or
+          ``"auto"`` (default: ``"scip"`` where PySCIPOpt is installed). Measured in
+          ``benchmarks/bench_scip.py``; a named engine that is not installed is an InputError.
+        - ``flow_every`` (scip): the exact max-flow separation runs at the root and every
+          ``flow_every`` levels below it (default 0: root only, measured fastest).
+        - ``start_priority`` (scip): branch on arcs out of the starts first (default true).
+        - ``scip_params`` (scip): a mapping passed to SCIP's ``setParam``.
+        - ``heuristic``: the starting incumbent; ``"ils"`` (default: the cheaper of the warm
+          start and :func:`~mrta_opt.constructive.nearest_routes`, improved by
+          :func:`~mrta_opt.localsearch.improve_routes` for ``ils_rounds`` rounds, default
+          20,000, within a fifth of the time limit), ``"nearest+ls"`` (a short relocate/2-opt
+          search), ``"nearest"`` or ``"none"`` (the warm start alone).
+        - ``flow`` (highs): single-commodity flow rows (which make the model complete for open
           routes): ``"on"`` (on every arc, from the root LP on), ``"late"`` (added after
           reduced-cost fixing, on the arcs left), ``"off"`` (cuts only), or ``"auto"``
           (default, from measurements: ``"on"`` up to 80 tasks; beyond, ``"off"`` when
           warm-started, else ``"late"``).
-        - ``interrupt_infeasible``: stop a MIP round at the first integer solution that gives
-          a new cut (default false: measured worse; HiGHS then redoes its root over and over).
+        - ``interrupt_infeasible`` (highs): stop a MIP round at the first integer solution that
+          gives a new cut (default false: measured worse; HiGHS then redoes its root over and
+          over).
         - ``root_rounds``: LP cut rounds at the root (default 200).
         - ``highs_options``: a mapping passed to HiGHS' ``setOptionValue``.
 
