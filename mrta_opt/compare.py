@@ -85,7 +85,7 @@ class RunConfig:
     cases: tuple[int, ...] = (1, 2, 3, 4, 5)
     seeds: tuple[int, ...] = (0, 1, 2)
     methods: tuple[str, ...] = DEFAULT_METHODS + FIRE_METHODS
-    milp_time_limit: float = 15.0
+    milp_time_limit: float = 60.0
     ortools_time_limit: float = 5.0
     ga_time_cap: float = 10.0
     ga_restart_after: int | None = 300

@@ -346,6 +346,9 @@ def write_report(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str,
     atomic_write_text(out / "tables.tex", "\n".join(tex))
     figures = write_figures(df, entries, out, machine)
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    engines = sorted(str(e) for e in df.loc[df["method"] == "milp", "engine"].dropna().unique()
+                     ) if "engine" in df.columns and "method" in df.columns else []
+    engine_text = f"{', '.join(engines)} engine" if engines else "HiGHS"
     md = [
         "# mrta_opt comparison report",
         "",
@@ -360,7 +363,7 @@ def write_report(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str,
            if config.ga_restart_after else " (the paper's GA, no restarts)."),
         "",
         "Gaps: `opt_gap` = (cost - best proven lower bound) / bound, the bound being the "
-        "routing MILP's (HiGHS) for the same instance; `gap to best known` is against the "
+        f"routing MILP's ({engine_text}) for the same instance; `gap to best known` is against the "
         "cheapest solution any method found. The `assignment` method is the paper's eqs. 3-5 "
         "as written (no visiting order); its cost is the path length of that allocation.",
         "",
