@@ -11,7 +11,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["greedy_grow", "min_cut_sets"]
+__all__ = ["components", "greedy_grow", "min_cut_sets"]
 
 _EPS = 1e-9
 
@@ -179,18 +179,19 @@ def min_cut_sets(n: int, tails: NDArray[np.int64], heads: NDArray[np.int64],
 
 
 @nb.njit(cache=True)
-def greedy_grow(sym: NDArray[np.float64], cap: int) -> NDArray[np.bool_]:
+def greedy_grow(sym: NDArray[np.float64], cap: int) -> tuple[NDArray[np.int64],
+                                                             NDArray[np.int64]]:
     """Grow a set from every seed, adding the task most connected to it.
 
-    Per seed, the prefix with the most violated rounded capacity (or DFJ) cut and the first
-    violated prefix are returned (rows of a boolean matrix, two per seed; all-false rows mean
-    none was violated). ``sym`` is ``x + x.T`` on the tasks.
+    ``sym`` is ``x + x.T`` on the tasks. Returns ``order`` (row ``s``: the tasks in the order
+    seed ``s`` took them) and ``sizes`` (``(n, 2)``: per seed, the prefix length with the most
+    violated rounded capacity (or DFJ) cut and the first violated prefix length; 0 for none).
     """
     n = sym.shape[0]
-    out = np.zeros((2 * n, n), dtype=np.bool_)
+    order = np.zeros((n, n), dtype=np.int64)
+    sizes = np.zeros((n, 2), dtype=np.int64)
     conn = np.empty(n, dtype=np.float64)
     in_set = np.empty(n, dtype=np.bool_)
-    order = np.empty(n, dtype=np.int64)
     for seed in range(n):
         has = False
         for j in range(n):
@@ -201,11 +202,11 @@ def greedy_grow(sym: NDArray[np.float64], cap: int) -> NDArray[np.bool_]:
             continue
         in_set[:] = False
         in_set[seed] = True
-        order[0] = seed
+        order[seed, 0] = seed
         for j in range(n):
             conn[j] = sym[seed, j]
         inside = 0.0
-        best_v, best_k, first_k = 1e-6, -1, -1
+        best_v, best_k, first_k = 1e-6, 0, 0
         for size in range(2, n):
             u, cu = -1, 1e-6
             for j in range(n):
@@ -215,19 +216,38 @@ def greedy_grow(sym: NDArray[np.float64], cap: int) -> NDArray[np.bool_]:
                 break
             inside += conn[u]
             in_set[u] = True
-            order[size - 1] = u
+            order[seed, size - 1] = u
             for j in range(n):
                 conn[j] += sym[u, j]
             r = max(1, (size + cap - 1) // cap)
             viol = r - (size - inside)
             if viol > best_v:
                 best_v, best_k = viol, size
-            if viol > 1e-6 and first_k < 0:
+            if viol > 1e-6 and first_k == 0:
                 first_k = size
-        if best_k > 0:
-            for p in range(best_k):
-                out[2 * seed, order[p]] = True
-        if first_k > 0 and first_k != best_k:
-            for p in range(first_k):
-                out[2 * seed + 1, order[p]] = True
-    return out
+        sizes[seed, 0] = best_k
+        sizes[seed, 1] = first_k
+    return order, sizes
+
+
+@nb.njit(cache=True)
+def components(n: int, tails: NDArray[np.int64], heads: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Component labels of the undirected graph on ``n`` nodes with the given arcs."""
+    parent = np.arange(n)
+    for a in range(len(tails)):
+        u, v = tails[a], heads[a]
+        while parent[u] != u:
+            parent[u] = parent[parent[u]]
+            u = parent[u]
+        while parent[v] != v:
+            parent[v] = parent[parent[v]]
+            v = parent[v]
+        if u != v:
+            parent[max(u, v)] = min(u, v)
+    labels = np.empty(n, dtype=np.int64)
+    for j in range(n):
+        r = j
+        while parent[r] != r:
+            r = parent[r]
+        labels[j] = r
+    return labels

@@ -625,7 +625,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
         # measured (Table 1 case 5, seed 0): 20,000 rounds from nearest find 4696.6 in 5.6 s,
         # clustered-ls's 1,000 rounds 4743.2; a 1% better incumbent fixes more arcs and
         # prunes more nodes than the same seconds of branching do
-        ils_deadline = min(deadline, time.perf_counter() + 0.2 * (time_limit or math.inf))
+        ils_deadline = min(deadline, time.perf_counter() + 0.1 * (time_limit or math.inf))
         ils, _ = improve_routes(instance, best_routes, np.random.default_rng(seed),
                                 LSParams(ils_iterations=opts.extra["ils_rounds"]),
                                 deadline=ils_deadline if math.isfinite(ils_deadline) else None)
@@ -910,7 +910,7 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
         - ``heuristic``: the starting incumbent; ``"ils"`` (default: the cheaper of the warm
           start and :func:`~mrta_opt.constructive.nearest_routes`, improved by
           :func:`~mrta_opt.localsearch.improve_routes` for ``ils_rounds`` rounds, default
-          20,000, within a fifth of the time limit), ``"nearest+ls"`` (a short relocate/2-opt
+          20,000, within a tenth of the time limit), ``"nearest+ls"`` (a short relocate/2-opt
           search), ``"nearest"`` or ``"none"`` (the warm start alone).
         - ``flow`` (highs): single-commodity flow rows (which make the model complete for open
           routes): ``"on"`` (on every arc, from the root LP on), ``"late"`` (added after

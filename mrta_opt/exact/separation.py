@@ -23,9 +23,7 @@ import math
 import time
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import connected_components
 
 __all__ = ["component_sets", "flow_sets", "greedy_sets", "required_entries", "violation",
            "weighted_violation"]
@@ -61,14 +59,19 @@ def weighted_violation(members: NDArray[np.int64], xt: NDArray[np.float64],
 
 def component_sets(xt: NDArray[np.float64]) -> list[NDArray[np.int64]]:
     """Connected components (ignoring direction) of the task-to-task support graph."""
+    from ._kernels import components
+
     n = xt.shape[0]
     if n == 0:
         return []
-    sym = sp.csr_matrix((xt + xt.T) > _EPS)
-    k, labels = connected_components(sym, directed=False)
-    if k <= 1:
+    rows, cols = np.nonzero(xt > _EPS)
+    labels = components(n, rows.astype(np.int64), cols.astype(np.int64))
+    uniq, inverse = np.unique(labels, return_inverse=True)
+    if len(uniq) <= 1:
         return [np.arange(n, dtype=np.int64)]
-    return [np.flatnonzero(labels == c).astype(np.int64) for c in range(k)]
+    order = np.argsort(inverse, kind="stable")
+    cuts = np.cumsum(np.bincount(inverse))[:-1]
+    return [g.astype(np.int64) for g in np.split(order, cuts)]
 
 
 def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int | None,
@@ -132,13 +135,14 @@ def greedy_sets(xt: NDArray[np.float64], cap: int, max_sets: int = 400,
     n = xt.shape[0]
     if n < 2:
         return []
-    rows = greedy_grow(np.ascontiguousarray(xt + xt.T, dtype=np.float64), int(min(cap, n)))
+    order, sizes = greedy_grow(np.ascontiguousarray(xt + xt.T, dtype=np.float64),
+                               int(min(cap, n)))
     out: list[NDArray[np.int64]] = []
     seen: set[bytes] = set()
-    for row in rows:
-        m = np.flatnonzero(row).astype(np.int64)
+    for seed, k in zip(*np.nonzero(sizes), strict=True):
+        m = np.sort(order[seed, : sizes[seed, k]])
         key = m.tobytes()
-        if len(m) and key not in seen:
+        if key not in seen:
             seen.add(key)
             out.append(m)
             if len(out) >= max_sets:
