@@ -300,3 +300,24 @@ def test_repeated_ctrl_c_never_prints_a_traceback(tmp_path: Path, big_file: Path
     assert "Traceback" not in err and err.startswith("interrupted")
     if out.exists():
         assert json.loads(out.read_text())["checked"]
+
+
+def test_the_scip_engine_stops_on_a_request_too() -> None:
+    """milp's scip engine (where installed) polls the same flag: on case 3 (100 tasks) a stop
+    1 s in ends the run within the bound with a checked, feasible solution."""
+    from mrta_opt import paper_case
+    from mrta_opt.exact import scip
+
+    if not scip.available():
+        pytest.skip("PySCIPOpt is not installed")
+    inst = paper_case(3)
+    timer = _stop_after(1.0)
+    try:
+        t0 = time.perf_counter()
+        res = solve(inst, "milp", time_limit=60.0, engine="scip")
+        took = time.perf_counter() - t0
+    finally:
+        timer.cancel()
+        interrupt.clear()
+    assert took < 1.0 + STOP_WITHIN_S and res.checked and res.info["interrupted"]
+    assert res.status in (Status.FEASIBLE, Status.OPTIMAL)  # optimal only if proven in time
