@@ -70,6 +70,7 @@ summed) so that rounding in the sums cannot lift it above ``min P``.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Sequence
@@ -90,12 +91,16 @@ from ._highs import new_highs, threads_for
 
 __all__ = ["BoundResult", "blossom_candidates", "certified_bound", "sparse_cut_candidates"]
 
+_log = logging.getLogger(__name__)
+
 _Y, _X, _Z, _W = 0, 1, 2, 3
 _SET, _WEIGHTED, _BLOSSOM = 0, 1, 2
+_INSIDE, _ENTER, _LEAVE = 0, 1, 2  # the form a cut row is written in
 _EPS = 1e-6
 _VIOL_TOL = 1e-4
 _RC_TOL = 1e-6
 _NEAREST_MAX_TASKS = 3000
+_BIG_SET = 100
 _DENSE_BLOCK = 4_000_000
 _F64 = np.float64
 _I64 = np.int64
@@ -265,47 +270,54 @@ def _pair_cut_sum(a: NDArray[_I64], b: NDArray[_I64], ptr: NDArray[_I64],
 
 
 @nb.njit(cache=True)
-def _pair_cut_entries(a: NDArray[_I64], b: NDArray[_I64], ptr: NDArray[_I64],
-                      ids: NDArray[_I64]
-                      ) -> tuple[NDArray[_I64], NDArray[_I64]]:  # pragma: no cover
-    """``(p, c)`` for every cut ``c`` holding both ``a[p]`` and ``b[p]``."""
+def _arc_cut_codes(a: NDArray[_I64], b: NDArray[_I64], ptr: NDArray[_I64], ids: NDArray[_I64]
+                   ) -> tuple[NDArray[_I64], NDArray[_I64], NDArray[_I64]]:  # pragma: no cover
+    """``(p, c, code)`` for every cut ``c`` holding ``a[p]`` or ``b[p]`` (sorted lists merged):
+    code 0 both ends in the cut's set, 1 the head ``b[p]`` only, 2 the tail ``a[p]`` only."""
     cap = 16
     out_p = np.empty(cap, dtype=np.int64)
     out_c = np.empty(cap, dtype=np.int64)
+    out_k = np.empty(cap, dtype=np.int64)
     m = 0
     for p in range(len(a)):
         i, ie = ptr[a[p]], ptr[a[p] + 1]
         j, je = ptr[b[p]], ptr[b[p] + 1]
-        while i < ie and j < je:
-            ci, cj = ids[i], ids[j]
-            if ci == cj:
-                if m == cap:
-                    cap *= 2
-                    np_ = np.empty(cap, dtype=np.int64)
-                    nc_ = np.empty(cap, dtype=np.int64)
-                    np_[:m] = out_p[:m]
-                    nc_[:m] = out_c[:m]
-                    out_p, out_c = np_, nc_
-                out_p[m] = p
-                out_c[m] = ci
-                m += 1
+        while i < ie or j < je:
+            if j >= je or (i < ie and ids[i] < ids[j]):
+                c, code = ids[i], 2
                 i += 1
+            elif i >= ie or ids[j] < ids[i]:
+                c, code = ids[j], 1
                 j += 1
-            elif ci < cj:
-                i += 1
             else:
+                c, code = ids[i], 0
+                i += 1
                 j += 1
-    return out_p[:m], out_c[:m]
+            if m == cap:
+                cap *= 2
+                np_ = np.empty(cap, dtype=np.int64)
+                nc_ = np.empty(cap, dtype=np.int64)
+                nk_ = np.empty(cap, dtype=np.int64)
+                np_[:m] = out_p[:m]
+                nc_[:m] = out_c[:m]
+                nk_[:m] = out_k[:m]
+                out_p, out_c, out_k = np_, nc_, nk_
+            out_p[m] = p
+            out_c[m] = c
+            out_k[m] = code
+            m += 1
+    return out_p[:m], out_c[:m], out_k[:m]
 
 
 @nb.njit(cache=True)
-def _inside_entries(cut_ptr: NDArray[_I64], cut_mem: NDArray[_I64], n: int,
-                    x_ptr: NDArray[_I64], x_head: NDArray[_I64],
-                    x_col: NDArray[_I64]
-                    ) -> tuple[NDArray[_I64], NDArray[_I64]]:  # pragma: no cover
-    """``(cut, column)`` for every present task arc with both ends in the cut's set.
+def _row_entries(cut_ptr: NDArray[_I64], cut_mem: NDArray[_I64], form: NDArray[_I64], n: int,
+                 out_ptr: NDArray[_I64], out_head: NDArray[_I64], out_col: NDArray[_I64],
+                 in_ptr: NDArray[_I64], in_tail: NDArray[_I64], in_col: NDArray[_I64]
+                 ) -> tuple[NDArray[_I64], NDArray[_I64]]:  # pragma: no cover
+    """``(cut, column)`` for the present task arcs of each cut row: ``form`` 0 both ends in the
+    set, 1 entering it (head in, tail out), 2 leaving it (tail in, head out).
 
-    ``x_ptr`` / ``x_head`` / ``x_col``: the task arcs grouped by tail (CSR).
+    ``out_*`` are the task arcs grouped by tail (CSR), ``in_*`` grouped by head.
     """
     mark = np.zeros(n, dtype=np.bool_)
     cap = 1024
@@ -317,8 +329,21 @@ def _inside_entries(cut_ptr: NDArray[_I64], cut_mem: NDArray[_I64], n: int,
             mark[cut_mem[q]] = True
         for q in range(cut_ptr[c], cut_ptr[c + 1]):
             t = cut_mem[q]
-            for e in range(x_ptr[t], x_ptr[t + 1]):
-                if mark[x_head[e]]:
+            if form[c] == 1:
+                lo_, hi_ = in_ptr[t], in_ptr[t + 1]
+            else:
+                lo_, hi_ = out_ptr[t], out_ptr[t + 1]
+            for e in range(lo_, hi_):
+                if form[c] == 0:
+                    hit = mark[out_head[e]]
+                    col = out_col[e]
+                elif form[c] == 1:
+                    hit = not mark[in_tail[e]]
+                    col = in_col[e]
+                else:
+                    hit = not mark[out_head[e]]
+                    col = out_col[e]
+                if hit:
                     if m == cap:
                         cap *= 2
                         nr = np.empty(cap, dtype=np.int64)
@@ -327,11 +352,33 @@ def _inside_entries(cut_ptr: NDArray[_I64], cut_mem: NDArray[_I64], n: int,
                         nc[:m] = out_c[:m]
                         out_r, out_c = nr, nc
                     out_r[m] = c
-                    out_c[m] = x_col[e]
+                    out_c[m] = col
                     m += 1
         for q in range(cut_ptr[c], cut_ptr[c + 1]):
             mark[cut_mem[q]] = False
     return out_r[:m], out_c[:m]
+
+
+@nb.njit(cache=True)
+def _inside_counts(cut_ptr: NDArray[_I64], cut_mem: NDArray[_I64], n: int,
+                   out_ptr: NDArray[_I64], out_head: NDArray[_I64]
+                   ) -> NDArray[_I64]:  # pragma: no cover
+    """How many present task arcs have both ends in each cut's set."""
+    mark = np.zeros(n, dtype=np.bool_)
+    counts = np.zeros(len(cut_ptr) - 1, dtype=np.int64)
+    for c in range(len(cut_ptr) - 1):
+        for q in range(cut_ptr[c], cut_ptr[c + 1]):
+            mark[cut_mem[q]] = True
+        k = 0
+        for q in range(cut_ptr[c], cut_ptr[c + 1]):
+            t = cut_mem[q]
+            for e in range(out_ptr[t], out_ptr[t + 1]):
+                if mark[out_head[e]]:
+                    k += 1
+        counts[c] = k
+        for q in range(cut_ptr[c], cut_ptr[c + 1]):
+            mark[cut_mem[q]] = False
+    return counts
 
 
 @nb.njit(cache=True)
@@ -708,6 +755,10 @@ class _SparseLP:
         self.cut_kind: list[int] = []
         self.cut_mem: list[NDArray[_I64]] = []
         self.cut_teeth: list[NDArray[_I64] | None] = []
+        self.cut_form: list[int] = []
+        self.cut_key: list[tuple[int, bytes]] = []
+        self.cut_born: list[int] = []
+        self.pr_born = np.zeros(0, dtype=_I64)
         self.tooth_col = np.zeros(0, dtype=_I64)
         self.tooth_cut = np.zeros(0, dtype=_I64)
         self.cut_keys: set[tuple[int, bytes]] = set()
@@ -721,6 +772,7 @@ class _SparseLP:
         self.pr_keys: set[int] = set()
         self.n_priced = 0
         self.n_sep = 0
+        self.row_value: NDArray[_F64] | None = None
 
     # -- columns --------------------------------------------------------------------------------
     def _key(self, kind: int, tail: NDArray[_I64], head: NDArray[_I64]) -> NDArray[_I64]:
@@ -801,9 +853,13 @@ class _SparseLP:
         self.x_cols = xm
         self.x_ptr, self.x_by_tail = _csr(self.ct[xm], n, xm)
         self.x_head_by_tail = self.chd[self.x_by_tail]
+        self.in_ptr, self.x_by_head = _csr(self.chd[xm], n, xm)
+        self.x_tail_by_head = self.ct[self.x_by_head]
         ym = np.flatnonzero(self.ck == _Y)
         self.y_cols = ym
         self.y_ptr, self.y_by_head = _csr(self.chd[ym], n, ym)
+        em = np.flatnonzero((self.ck == _Z) | (self.ck == _W))
+        self.end_ptr, self.end_by_tail = _csr(self.ct[em], n, em)
 
     def _column_entries(self, k: NDArray[np.int8], t: NDArray[_I64],
                         hd: NDArray[_I64]) -> tuple[NDArray[_I64], NDArray[_I64], NDArray[_F64]]:
@@ -818,6 +874,8 @@ class _SparseLP:
             vv.append(np.broadcast_to(np.asarray(val, dtype=_F64), (len(rows),)).copy())
 
         cut_kind = np.array(self.cut_kind, dtype=_I64)
+        cut_form = np.array(self.cut_form, dtype=_I64)
+        cap = self.cap
         # y[i, j]: i = t, j = hd
         p = np.flatnonzero(k == _Y)
         if p.size:
@@ -828,8 +886,9 @@ class _SparseLP:
             put(p, np.full(p.size, self.row_fleet), 1.0)
             if len(cut_kind):
                 q, cid = _expand(self.tc_ptr, self.tc_ids, hd[p])
-                w = cut_kind[cid] == _WEIGHTED
-                put(p[q[w]], self.cut_rows[cid[w]], 1.0)
+                val = self._y_coef(cut_kind[cid], cut_form[cid])
+                nz = val != 0
+                put(p[q[nz]], self.cut_rows[cid[nz]], val[nz])
             if len(self.pr_j):
                 pr_ptr, pr_ids = _csr(self.pr_j, self.n, np.arange(len(self.pr_j), dtype=_I64))
                 q, pid = _expand(pr_ptr, pr_ids, hd[p])
@@ -840,16 +899,32 @@ class _SparseLP:
             put(p, self.row_in + hd[p], 1.0)
             put(p, self.row_out + t[p], 1.0)
             if len(cut_kind):
-                q, cid = _pair_cut_entries(t[p], hd[p], self.tc_ptr, self.tc_ids)
-                val = np.where(cut_kind[cid] == _WEIGHTED, -(self.cap - 1.0), 1.0)
-                put(p[q], self.cut_rows[cid], val)
+                q, cid, code = _arc_cut_codes(t[p], hd[p], self.tc_ptr, self.tc_ids)
+                kd, fm = cut_kind[cid], cut_form[cid]
+                val = np.zeros(len(q))
+                both = (code == 0) & (fm == _INSIDE)
+                val[both] = np.where(kd[both] == _WEIGHTED, -(cap - 1.0), 1.0)
+                enter = (code == 1) & (fm == _ENTER)
+                val[enter] = np.where(kd[enter] == _WEIGHTED, cap - 1.0, 1.0)
+                val[(code == 2) & (fm == _LEAVE)] = 1.0
+                nz = val != 0
+                put(p[q[nz]], self.cut_rows[cid[nz]], val[nz])
+        leave_rows = self._leave_rows(cut_form)
         p = np.flatnonzero(k == _Z)
         if p.size:
             put(p, self.row_out + t[p], 1.0)
+            if leave_rows is not None:
+                q, cid = _expand(self.tc_ptr, self.tc_ids, t[p])
+                ok = cut_form[cid] == _LEAVE
+                put(p[q[ok]], self.cut_rows[cid[ok]], 1.0)
         p = np.flatnonzero(k == _W)  # w[j, i]: j = t, i = hd
         if p.size:
             put(p, self.row_out + t[p], 1.0)
             put(p, self.row_bal + hd[p], -1.0)
+            if leave_rows is not None:
+                q, cid = _expand(self.tc_ptr, self.tc_ids, t[p])
+                ok = cut_form[cid] == _LEAVE
+                put(p[q[ok]], self.cut_rows[cid[ok]], 1.0)
             if len(self.pr_j):
                 pk = self.pr_j * self.na + self.pr_h
                 order = np.argsort(pk)
@@ -858,6 +933,20 @@ class _SparseLP:
                 hit = pk[order][pos] == q
                 put(p[hit], self.pr_rows[order[pos[hit]]], 1.0)
         return np.concatenate(rr), np.concatenate(cc), np.concatenate(vv)
+
+    def _y_coef(self, kind: NDArray[_I64], form: NDArray[_I64]) -> NDArray[_F64]:
+        """Coefficient of a start arc into a cut's set: 1 (set, entering form), ``L_t``
+        (weighted, entering form), 1 (weighted, inside form), else 0."""
+        val = np.zeros(len(kind))
+        val[(kind == _SET) & (form == _ENTER)] = 1.0
+        val[(kind == _WEIGHTED) & (form == _ENTER)] = float(self.cap)
+        val[(kind == _WEIGHTED) & (form == _INSIDE)] = 1.0
+        return val
+
+    @staticmethod
+    def _leave_rows(cut_form: NDArray[_I64]) -> NDArray[_I64] | None:
+        hit = np.flatnonzero(cut_form == _LEAVE)
+        return hit if hit.size else None
 
     # -- cut rows -------------------------------------------------------------------------------
     def add_cuts(self, sets: Sequence[tuple[int, NDArray[_I64]]],
@@ -895,18 +984,41 @@ class _SparseLP:
             sizes = np.array([len(s) for _, s, _, _ in new], dtype=_I64)
             ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(_I64)
             mem = np.concatenate([s for _, s, _, _ in new]).astype(_I64)
-            ci, col = _inside_entries(ptr, mem, self.n, self.x_ptr, self.x_head_by_tail,
-                                      self.x_by_tail)
+            # the sparsest of the equivalent forms (through the degree equations)
+            n = self.n
+            inside = _inside_counts(ptr, mem, n, self.x_ptr, self.x_head_by_tail)
+            owner = np.repeat(np.arange(len(new), dtype=_I64), sizes)
+            indeg = np.bincount(owner, weights=np.diff(self.in_ptr)[mem], minlength=len(new))
+            outdeg = np.bincount(owner, weights=np.diff(self.x_ptr)[mem], minlength=len(new))
+            ydeg = np.bincount(owner, weights=np.diff(self.y_ptr)[mem], minlength=len(new))
+            enddeg = np.bincount(owner, weights=np.diff(self.end_ptr)[mem], minlength=len(new))
+            nnz = np.stack([inside.astype(_F64), indeg - inside + ydeg, outdeg - inside + enddeg])
+            nnz[0, kinds == _WEIGHTED] += ydeg[kinds == _WEIGHTED]
+            nnz[2, kinds != _SET] = np.inf
+            nnz[1, kinds == _BLOSSOM] = np.inf
+            forms = np.argmin(nnz, axis=0).astype(_I64)
+            ci, col = _row_entries(ptr, mem, forms, n, self.x_ptr, self.x_head_by_tail,
+                                   self.x_by_tail, self.in_ptr, self.x_tail_by_head,
+                                   self.x_by_head)
+            kc, fc = kinds[ci], forms[ci]
+            xval = np.ones(len(ci))
+            xval[(kc == _WEIGHTED) & (fc == _INSIDE)] = -(self.cap - 1.0)
+            xval[(kc == _WEIGHTED) & (fc == _ENTER)] = self.cap - 1.0
             rr.append(r0 + ci)
             cc.append(col)
-            vv.append(np.where(kinds[ci] == _WEIGHTED, -(self.cap - 1.0), 1.0))
-            wk = np.flatnonzero(kinds == _WEIGHTED)
-            if wk.size:
-                owner = np.repeat(np.arange(len(new), dtype=_I64), sizes)
-                sel = np.isin(owner, wk)
+            vv.append(xval)
+            yc = self._y_coef(kinds[owner], forms[owner])
+            sel = yc != 0
+            if sel.any():
                 q, ycol = _expand(self.y_ptr, self.y_by_head, mem[sel])
                 rr.append(r0 + owner[sel][q])
                 cc.append(ycol)
+                vv.append(yc[sel][q])
+            sel = forms[owner] == _LEAVE
+            if sel.any():
+                q, ecol = _expand(self.end_ptr, self.end_by_tail, mem[sel])
+                rr.append(r0 + owner[sel][q])
+                cc.append(ecol)
                 vv.append(np.ones(len(q)))
             cap = self.cap
             c_first = len(self.cut_kind)
@@ -916,11 +1028,18 @@ class _SparseLP:
                 xord = np.argsort(xkey)
             for qi, (kd, mem_q, th_q, key_q) in enumerate(new):
                 r = max(1, math.ceil(len(mem_q) / cap))
-                if kd == _SET:
+                fq = int(forms[qi])
+                if kd == _SET and fq == _INSIDE:
                     lo.append(-math.inf)
                     hi.append(float(len(mem_q) - r))
-                elif kd == _WEIGHTED:
+                elif kd == _SET:  # routes enter (leave) the set at least r times
+                    lo.append(float(r))
+                    hi.append(math.inf)
+                elif kd == _WEIGHTED and fq == _INSIDE:
                     lo.append(float((2 - cap) * len(mem_q)))
+                    hi.append(math.inf)
+                elif kd == _WEIGHTED:  # L y(D, S) + (L - 1) x(S', S) >= |S|
+                    lo.append(float(len(mem_q)))
                     hi.append(math.inf)
                 else:
                     assert th_q is not None
@@ -937,7 +1056,10 @@ class _SparseLP:
                     self.tooth_cut = np.concatenate([self.tooth_cut,
                                                      np.full(len(tcol), c_first + qi, dtype=_I64)])
                 self.cut_keys.add(key_q)
+                self.cut_key.append(key_q)
+                self.cut_born.append(self.n_sep)
                 self.cut_kind.append(kd)
+                self.cut_form.append(fq)
                 self.cut_mem.append(mem_q)
                 self.cut_teeth.append(th_q)
             self.cut_rows = np.concatenate([self.cut_rows,
@@ -965,6 +1087,7 @@ class _SparseLP:
             self.pr_rows = np.concatenate([self.pr_rows,
                                            p0 + np.arange(len(new_pairs), dtype=_I64)])
             self.pr_keys.update(int(v) for v in pj * self.na + ph)
+            self.pr_born = np.concatenate([self.pr_born, np.full(len(pj), self.n_sep)])
         rows = np.concatenate(rr)
         cols = np.concatenate(cc)
         vals = np.concatenate(vv)
@@ -985,6 +1108,68 @@ class _SparseLP:
             self.tc_ptr, self.tc_ids = _csr(members, self.n, owner)
         return n_new
 
+    def purge(self, row_value: NDArray[_F64], row_dual: NDArray[_F64], min_age: int = 2,
+              slack_tol: float = 1e-3) -> int:
+        """Delete cut rows that are slack (by more than ``slack_tol``) with a zero dual and
+        older than ``min_age`` separation rounds; they may come back when violated again.
+
+        A relaxation with fewer rows is still a relaxation, so the bound stays valid; the
+        basis stays valid too, since only rows with a basic slack go.
+        """
+        lo, hi = self.row_lo, self.row_hi
+        act = row_value
+
+        def droppable(rows: NDArray[_I64], born: NDArray[_I64]) -> NDArray[np.bool_]:
+            if len(rows) == 0:
+                return np.zeros(0, dtype=bool)
+            slack = np.minimum(np.where(np.isinf(hi[rows]), np.inf, hi[rows] - act[rows]),
+                               np.where(np.isinf(lo[rows]), np.inf, act[rows] - lo[rows]))
+            return ((slack > slack_tol) & (np.abs(row_dual[rows]) < 1e-12)
+                    & (self.n_sep - born >= min_age))
+
+        drop_c = droppable(self.cut_rows, np.array(self.cut_born, dtype=_I64))
+        drop_p = droppable(self.pr_rows, self.pr_born)
+        n_drop = int(drop_c.sum() + drop_p.sum())
+        if n_drop < max(50, self.h.getNumRow() // 20):
+            return 0  # not worth a change of the model
+        rows = np.sort(np.concatenate([self.cut_rows[drop_c], self.pr_rows[drop_p]]))
+        status = self.h.deleteRows(len(rows), rows.astype(np.int32))
+        if status.name != "kOk":
+            raise RuntimeError(f"HiGHS deleteRows failed: {status}")
+        keep_row = np.ones(len(lo), dtype=bool)
+        keep_row[rows] = False
+        new_index = np.cumsum(keep_row) - 1
+        self.row_lo, self.row_hi = lo[keep_row], hi[keep_row]
+        keep_c = ~drop_c
+        for q in np.flatnonzero(drop_c):
+            self.cut_keys.discard(self.cut_key[q])
+        self.cut_rows = new_index[self.cut_rows[keep_c]]
+        pick = [int(q) for q in np.flatnonzero(keep_c)]
+        self.cut_kind = [self.cut_kind[q] for q in pick]
+        self.cut_form = [self.cut_form[q] for q in pick]
+        self.cut_mem = [self.cut_mem[q] for q in pick]
+        self.cut_teeth = [self.cut_teeth[q] for q in pick]
+        self.cut_key = [self.cut_key[q] for q in pick]
+        self.cut_born = [self.cut_born[q] for q in pick]
+        new_cid = np.cumsum(keep_c) - 1
+        tk = keep_c[self.tooth_cut] if len(self.tooth_cut) else np.zeros(0, dtype=bool)
+        self.tooth_col = self.tooth_col[tk]
+        self.tooth_cut = new_cid[self.tooth_cut[tk]]
+        if self.cut_mem:
+            members = np.concatenate(self.cut_mem)
+            owner = np.repeat(np.arange(len(self.cut_mem), dtype=_I64),
+                              [len(m) for m in self.cut_mem])
+            self.tc_ptr, self.tc_ids = _csr(members, self.n, owner)
+        else:
+            self.tc_ptr, self.tc_ids = np.zeros(self.n + 1, dtype=_I64), np.zeros(0, dtype=_I64)
+        keep_p = ~drop_p
+        for j, hh in zip(self.pr_j[drop_p], self.pr_h[drop_p], strict=True):
+            self.pr_keys.discard(int(j) * self.na + int(hh))
+        self.pr_rows = new_index[self.pr_rows[keep_p]]
+        self.pr_j, self.pr_h = self.pr_j[keep_p], self.pr_h[keep_p]
+        self.pr_born = self.pr_born[keep_p]
+        return n_drop
+
     # -- solving and pricing --------------------------------------------------------------------
     def solve(self, seconds: float) -> tuple[str, float, NDArray[_F64] | None,
                                              NDArray[_F64] | None]:
@@ -996,6 +1181,7 @@ class _SparseLP:
         obj = float(h.getInfo().objective_function_value)
         duals = np.array(sol.row_dual, dtype=_F64) if sol.dual_valid else None
         values = np.array(sol.col_value, dtype=_F64) if sol.value_valid else None
+        self.row_value = np.array(sol.row_value, dtype=_F64) if sol.value_valid else None
         return status, obj, values, duals
 
     def price(self, duals: NDArray[_F64], want: int) -> tuple[float, tuple[NDArray[np.int8],
@@ -1017,32 +1203,47 @@ class _SparseLP:
         f = pi[self.row_fleet]
         cd = pi[self.cut_rows] if len(self.cut_rows) else np.zeros(0)
         kinds = np.array(self.cut_kind, dtype=_I64)
-        alpha = np.where(kinds == _WEIGHTED, (cap - 1.0) * cd, -cd)  # >= 0 on task arcs
-        beta_task: NDArray[_F64] = np.zeros(n)
+        forms = np.array(self.cut_form, dtype=_I64)
+        # K(a, b) = sum of alpha over the cuts holding both ends; >= 0 in every form (the sign
+        # of a dual is that of its row's side): inside rows hold the arc, the entering and
+        # leaving forms take it back out of the per-task shifts below
+        alpha = np.where(kinds == _WEIGHTED, (cap - 1.0) * cd,
+                         np.where(forms == _INSIDE, -cd, cd))
+        # per-task shifts of the entering / leaving forms: x[a, b] into b pays ux[b], out of a
+        # pays vx[a] (as do a's end arcs), y[i, b] pays uy[b]
+        ux: NDArray[_F64] = np.zeros(n)
+        uy: NDArray[_F64] = np.zeros(n)
+        vx: NDArray[_F64] = np.zeros(n)
         if len(cd):
             tc_owner = np.repeat(np.arange(n, dtype=_I64), np.diff(self.tc_ptr))
-            wsel = kinds[self.tc_ids] == _WEIGHTED
-            beta_task = np.bincount(tc_owner[wsel], weights=cd[self.tc_ids[wsel]],
-                                    minlength=n).astype(_F64)
+            kd_e, fm_e, cd_e = kinds[self.tc_ids], forms[self.tc_ids], cd[self.tc_ids]
+            ent = fm_e == _ENTER
+            ux = np.bincount(tc_owner[ent], weights=np.where(kd_e[ent] == _WEIGHTED,
+                             (cap - 1.0) * cd_e[ent], cd_e[ent]), minlength=n).astype(_F64)
+            ycoef = self._y_coef(kd_e, fm_e)
+            uy = np.bincount(tc_owner, weights=ycoef * cd_e, minlength=n).astype(_F64)
+            lv = fm_e == _LEAVE
+            vx = np.bincount(tc_owner[lv], weights=cd_e[lv], minlength=n).astype(_F64)
         sig = pi[self.pr_rows] if len(self.pr_rows) else np.zeros(0)
         sig_sum = np.bincount(self.pr_j, weights=sig, minlength=n) if len(sig) else np.zeros(n)
 
         # y arcs, all of them
-        rc_y = self.rt - u[None, :] - s[:, None] - f - b[:, None] - beta_task[None, :] \
+        rc_y = self.rt - u[None, :] - s[:, None] - f - b[:, None] - uy[None, :] \
             - sig_sum[None, :]
         if len(sig):
             rc_y[self.pr_h, self.pr_j] += sig
         g = rc_y.min(axis=0)
+        u2, v2 = u + ux, v + vx
         # present task arcs
         xc = self.x_cols
         if self.cap > 1 and n > 1:
             xt, xh = self.ct[xc], self.chd[xc]
             k_p = _pair_cut_sum(xt, xh, self.tc_ptr, self.tc_ids, alpha) if len(cd) else 0.0
-            rc_px = _dist_pairs(self.T, self.T, xt, xh) - u[xh] - v[xt] + k_p
+            rc_px = _dist_pairs(self.T, self.T, xt, xh) - u2[xh] - v2[xt] + k_p
             if len(self.tooth_col):
                 np.add.at(rc_px, np.searchsorted(xc, self.tooth_col), -cd[self.tooth_cut])
             np.minimum.at(g, xh, rc_px)
-            ca, cb, crc = self._x_candidates(u, v, g.copy(), alpha, len(cd) > 0)
+            ca, cb, crc = self._x_candidates(u2, v2, g.copy(), alpha, len(cd) > 0)
             if len(cb):
                 np.minimum.at(g, cb, crc)
         else:
@@ -1050,18 +1251,19 @@ class _SparseLP:
             crc = np.zeros(0)
         # end arcs
         if self.closed:
-            rc_w = self.rt.T - v[:, None] + b[None, :]
+            rc_w = self.rt.T - v2[:, None] + b[None, :]
             if len(sig):
                 rc_w[self.pr_j, self.pr_h] -= sig
             e = np.minimum(0.0, rc_w.min(axis=1))
         else:
             rc_w = None
-            e = np.minimum(0.0, -v)
+            e = np.minimum(0.0, -v2)
         terms = math.fsum(d_terms) + math.fsum(g) + math.fsum(e)
         # every reduced cost is a few float operations on numbers of at most this size
         per_arc = (float(np.abs(u).max()) + float(np.abs(v).max()) + float(np.abs(s).max())
                    + abs(float(f)) + float(np.abs(b).max()) + self.longest
-                   + float(np.abs(beta_task).max(initial=0.0)) + self._max_task_sum(alpha)
+                   + float(np.abs(ux).max()) + float(np.abs(uy).max())
+                   + float(np.abs(vx).max()) + self._max_task_sum(alpha)
                    + float(np.abs(sig_sum).max(initial=0.0)) + self._max_tooth_sum(cd))
         mag = float(np.abs(d_terms).sum()) + 3 * n * per_arc
         bound = terms - 1e-13 * mag
@@ -1201,9 +1403,18 @@ class _SparseLP:
             cands = sparse_cut_candidates(n, self.ct[xc], self.chd[xc], values[xc], depot_in,
                                           cap, weighted=True, seed_offset=self.n_sep)
             self.n_sep += 1
-            for _, kd, mem in cands:
+            # a cut row has about k |S| entries, and big sets made the dual simplex slow for
+            # little gain (3,000 tasks: sets above 100 tasks lifted the bound by 0.03% and
+            # took 5x the LP time), so a big set needs a whole entry missing, two per round
+            big = max(_BIG_SET, 4 * cap) if cap < n else _BIG_SET
+            n_big = 0
+            for viol, kd, mem in cands:
                 if (kd, mem.tobytes()) in self.cut_keys:
                     continue
+                if len(mem) > big:
+                    if viol < 0.99 or n_big >= 2:
+                        continue
+                    n_big += 1
                 sets.append((kd, mem))
                 if len(sets) >= limit:
                     break
@@ -1281,7 +1492,7 @@ def _initial_arcs(lp: _SparseLP, routes: Sequence[Sequence[int]], k_tasks: int,
 def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1,
                     k_tasks: int = 10, k_starts: int = 5,
                     routes: Sequence[Sequence[int]] | None = None, cuts: bool = True,
-                    pricing: bool = True, max_rounds: int = 100_000,
+                    pricing: bool = True, purge: bool = True, max_rounds: int = 100_000,
                     max_cuts: int | None = None) -> BoundResult:
     """A proven lower bound on the routing optimum, for any number of tasks.
 
@@ -1307,6 +1518,9 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
     cuts, pricing
         Switch off the cut rounds or the column generation (the bound stays valid without
         pricing: the missing arcs are still priced, only none is added).
+    purge
+        Delete cut rows that have been slack with a zero dual for two rounds (when at least
+        5% of the rows would go).
     max_rounds
         LP solves at most.
     max_cuts
@@ -1356,6 +1570,8 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
             break
         if time.perf_counter() >= deadline:
             break
+        if purge and lp.row_value is not None:
+            lp.purge(lp.row_value, duals)
         added = lp.add_columns(nk, nt, nh) if pricing else 0
         t1 = time.perf_counter()
         n_cut = 0
@@ -1364,6 +1580,11 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
         sets, pairs, blossoms = lp.separate(values, limit_cuts if cuts else 0)
         n_cut = lp.add_cuts(sets, pairs, blossoms)
         t_sep += time.perf_counter() - t1
+        _log.debug("round %d: %s LP %.4f bound %.4f, +%d columns, +%d cuts, rows %d, cols %d, "
+                   "iters %d, t=%.1f (lp %.1f price %.1f sep %.1f)", rounds, status, obj / scale,
+                   best / scale, added, n_cut, lp.h.getNumRow(), lp.h.getNumCol(),
+                   lp.h.getInfo().simplex_iteration_count, time.perf_counter() - t0, t_lp,
+                   t_price, t_sep)
         if not n_cut and (not added or not pricing):
             converged = len(nk) == 0
             break

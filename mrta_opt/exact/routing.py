@@ -935,15 +935,16 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
 
 
 def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1) -> float:
-    """A proven lower bound on the routing optimum: the LP relaxation with separated cuts.
+    """A proven lower bound on the routing optimum, at any size: the LP relaxation of this
+    formulation with its cut families, on a sparse arc set priced out over all arcs.
 
-    Cheap at any size (an LP with ``N_t^2`` columns and the cut rounds the time allows); the
-    benchmarks use it for a gap column when the MILP is not run (the compare harness takes the
-    bound of its warm-started, time-limited MILP instead).
+    See :func:`.bound.certified_bound` (why the bound holds for the full arc set: the module
+    docstring of :mod:`.bound`); the benchmarks use it for a gap column when the MILP is not
+    run (the compare harness takes the bound of its warm-started, time-limited MILP instead).
     """
+    from .bound import certified_bound
+
     if instance.n_tasks == 0:
         return 0.0
-    res = _scaled_run(instance, seed=0, time_limit=time_limit, n_jobs=threads,
-                      warm_start=None, options={}, mip=False)
-    lb = res.lower_bound
-    return float(lb) if lb is not None and math.isfinite(lb) else 0.0
+    lb = certified_bound(instance, time_limit=time_limit, threads=threads).bound
+    return float(lb) if math.isfinite(lb) else 0.0
