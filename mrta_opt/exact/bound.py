@@ -16,20 +16,29 @@ merged for the cuts), on a *sparse* arc set:
 
 Rows: enter each task once (dual ``u_j``), leave it once (``v_j``), leave each start at most
 once (``s_i``), closed routes come back as often as they leave each start (``b_i``), the fleet
-row ``ceil(N_t / L_t) <= y(all) <= N_a`` (``f``), and cuts, all written in the *inside* form,
-whose membership test is cheap and whose arc coefficients have one sign:
+row ``ceil(N_t / L_t) <= y(all) <= N_a`` (``f``), and cuts:
 
-* rounded capacity / DFJ: ``x(A(S)) <= |S| - r(S)``, ``r(S) = max(1, ceil(|S| / L_t))``
-  (contains ``x[a, b]`` iff ``a, b in S``; equivalent to "routes enter ``S`` at least ``r(S)``
-  times" through the in-degree equations, on the full arc set too);
-* weighted capacity: ``y(starts, S) - (L_t - 1) x(A(S)) >= (2 - L_t)|S|`` (the depot-weighted
-  family of :mod:`.routing`, same rewrite);
+* rounded capacity / DFJ, for a task set ``S`` with ``r(S) = max(1, ceil(|S| / L_t))``:
+  "routes enter ``S`` at least ``r(S)`` times", written in whichever of three equivalent forms
+  (equivalent through the degree equations, on the full arc set too) has the fewest entries:
+  *inside* ``x(A(S)) <= |S| - r(S)`` (holds ``x[a, b]`` iff ``a, b in S``), *entering*
+  ``y(starts, S) + x(S', S) >= r(S)``, or *leaving* ``x(S, S') + ends(S) >= r(S)``;
+* weighted capacity (the depot-weighted family of :mod:`.routing`): inside
+  ``y(starts, S) - (L_t - 1) x(A(S)) >= (2 - L_t)|S|`` or entering
+  ``L_t y(starts, S) + (L_t - 1) x(S', S) >= |S|``;
+* blossoms (2-matching combs, :func:`blossom_candidates`), inside form:
+  ``x(A(H)) + x~(F) <= |H| + (|F| - 1) / 2``, every tooth arc kept as a column both ways;
 * closed routes only: ``sum_{i != h} y[i, j] + w[j, h] <= 1`` (a one-task route returns to its
   own start), separated exactly (it can only be violated where ``w[j, h] > 0``).
 
-Cuts are separated on the sparse LP support: connected components (scipy.sparse.csgraph) of the
-support at several thresholds, and a compiled greedy growth from every task (rounded and
-weighted violations of every prefix). Costs are in the power-of-two units of
+Cuts are separated on the sparse LP support, without any ``N_t x N_t`` array: connected
+components (scipy.sparse.csgraph) of the support at several thresholds, a compiled greedy growth
+from every task (rounded and weighted violations of every prefix), minimum cuts on the sparse
+support (the most violated fractional cut of each family exactly, plus seeded ones), and the
+odd-component heuristic for blossoms. A set of more than ``max(100, 4 L_t)`` tasks is added only
+when a whole entry is missing (violation >= 0.99, two per round): such rows made the dual
+simplex several times slower for a bound 0.03% higher (3,000 tasks). Cut rows that stay slack
+with a zero dual are deleted (the LP stays a relaxation). Costs are in the power-of-two units of
 :func:`._highs.unit_scale` (computed here without the ``N_t x N_t`` matrix) and scaled back.
 
 Why the bound is valid for the full arc set
@@ -55,12 +64,16 @@ no missing arc of negative reduced cost it equals the sparse LP's objective, and
 arcs lower it by at most ``sum_j min(0, min rc over missing arcs into j)``.
 
 The minimum over the missing ``x[., j]`` (``N_t^2`` arcs at 10,000 tasks) is found without
-enumerating them: cut coefficients on ``x`` make ``rc`` larger (the duals of the inside rows
-have the sign that adds), so ``rc(a, b) >= d_ab - u_b - v_a``, and only tasks ``a`` within
-``u_b + v_a + t_b`` of ``b`` can beat a known value ``t_b`` (the best ``y`` arc and the present
-arcs into ``b``). Tasks are bucketed by ``v_a`` (buckets doubling in size from the largest
-``v``), each bucket has a k-d tree, and a ball query per head task finds the candidates, whose
-exact ``rc`` (cut terms by a compiled merge of the sorted cut lists of both ends) is taken.
+enumerating them. An entering row of ``S`` has the coefficient ``[b in S] - [a, b in S]`` on
+``x[a, b]`` (a leaving row ``[a in S] - [a, b in S]``), so its dual ``pi >= 0`` shifts ``u_b``
+(``v_a``) of its members by ``pi`` and gives back ``pi`` on the arcs inside ``S``; an inside row
+has a dual of the sign that adds on the arcs inside. With ``u'``, ``v'`` the shifted duals,
+``rc(a, b) = d_ab - u'_b - v'_a + K(a, b)`` with ``K >= 0`` (a sum over the cuts holding both
+ends), so ``rc(a, b) >= d_ab - u'_b - v'_a``, and only tasks ``a`` within ``u'_b + v'_a + t_b``
+of ``b`` can beat a known value ``t_b`` (the best ``y`` arc and the present arcs into ``b``).
+Tasks are bucketed by ``v'_a`` (buckets doubling in size from the largest ``v'``), each bucket
+has a k-d tree, and a ball query per head task finds the candidates, whose exact ``rc`` (cut
+terms by a compiled merge of the sorted cut lists of both ends) is taken.
 ``y``, ``z`` and ``w`` arcs (``N_a N_t`` at most) are priced densely. Column generation adds
 the most negative missing arcs and re-solves while time allows.
 
@@ -85,6 +98,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
+from .. import interrupt
 from ..errors import InputError
 from ..instance import Instance
 from ._highs import new_highs, threads_for
@@ -772,6 +786,7 @@ class _SparseLP:
         self.pr_keys: set[int] = set()
         self.n_priced = 0
         self.n_sep = 0
+        self.effort = 0  # separation effort level: raised when nothing more is found
         self.row_value: NDArray[_F64] | None = None
 
     # -- columns --------------------------------------------------------------------------------
@@ -1401,7 +1416,9 @@ class _SparseLP:
         if cap > 1 and n > 1 and limit > 0:
             xc = self.x_cols
             cands = sparse_cut_candidates(n, self.ct[xc], self.chd[xc], values[xc], depot_in,
-                                          cap, weighted=True, seed_offset=self.n_sep)
+                                          cap, weighted=True, seed_offset=self.n_sep,
+                                          flow_seeds=8 * 4 ** self.effort,
+                                          max_size=None if self.effort == 0 else min(n, 600))
             self.n_sep += 1
             # a cut row has about k |S| entries, and big sets made the dual simplex slow for
             # little gain (3,000 tasks: sets above 100 tasks lifted the bound by 0.03% and
@@ -1493,6 +1510,7 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
                     k_tasks: int = 10, k_starts: int = 5,
                     routes: Sequence[Sequence[int]] | None = None, cuts: bool = True,
                     pricing: bool = True, purge: bool = True, max_rounds: int = 100_000,
+                    max_effort: int = 3,
                     max_cuts: int | None = None) -> BoundResult:
     """A proven lower bound on the routing optimum, for any number of tasks.
 
@@ -1523,6 +1541,9 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
         5% of the rows would go).
     max_rounds
         LP solves at most.
+    max_effort
+        When a round finds nothing, the separation looks harder, up to this many times (four
+        times the seeded minimum cuts each time, greedy growth to 600 tasks).
     max_cuts
         Cuts added per round (default ``max(50, N_t // 5)``).
     """
@@ -1551,7 +1572,7 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
     t_lp = t_price = t_sep = 0.0
     while rounds < max_rounds:
         left = deadline - time.perf_counter() - 1.5 * price_time
-        if rounds > 0 and left <= 0:
+        if rounds > 0 and (left <= 0 or interrupt.requested()):
             break
         rounds += 1
         t1 = time.perf_counter()
@@ -1581,12 +1602,14 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
         n_cut = lp.add_cuts(sets, pairs, blossoms)
         t_sep += time.perf_counter() - t1
         _log.debug("round %d: %s LP %.4f bound %.4f, +%d columns, +%d cuts, rows %d, cols %d, "
-                   "iters %d, t=%.1f (lp %.1f price %.1f sep %.1f)", rounds, status, obj / scale,
+                   "t=%.1f (lp %.1f price %.1f sep %.1f)", rounds, status, obj / scale,
                    best / scale, added, n_cut, lp.h.getNumRow(), lp.h.getNumCol(),
-                   lp.h.getInfo().simplex_iteration_count, time.perf_counter() - t0, t_lp,
-                   t_price, t_sep)
+                   time.perf_counter() - t0, t_lp, t_price, t_sep)
         if not n_cut and (not added or not pricing):
             converged = len(nk) == 0
+            if cuts and lp.effort < max_effort and time.perf_counter() < deadline:
+                lp.effort += 1  # nothing found: look harder (more min cuts, bigger growth)
+                continue
             break
         if len(history) > 12 and not added:
             old = history[-12][2]
