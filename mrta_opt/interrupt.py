@@ -38,7 +38,8 @@ import threading
 from collections.abc import Iterator
 from types import FrameType
 
-__all__ = ["clear", "handling", "request", "requested", "restore_ctrl_c", "shared", "watching"]
+__all__ = ["clear", "handled", "handling", "request", "requested", "restore_ctrl_c", "shared",
+           "watching"]
 
 _flag = False
 #: Stop files this process creates on request(): one per open shared() block.
@@ -62,6 +63,11 @@ def request() -> None:
         # a signal handler may run this: nothing here may raise
         with contextlib.suppress(OSError), open(path, "w"):
             pass
+
+
+def handled() -> bool:
+    """Whether a :func:`handling` block has mrta_opt's handler on SIGINT right now."""
+    return signal.getsignal(signal.SIGINT) is _handler
 
 
 def clear() -> None:

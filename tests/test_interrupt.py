@@ -186,10 +186,18 @@ def big_file(tmp_path_factory: pytest.TempPathFactory, big: Instance) -> Path:
     return p
 
 
+def _scip_available() -> bool:
+    from mrta_opt.exact import scip
+
+    return scip.available()
+
+
 def _cli_options(method: str) -> list[str]:
     out = ["--time-limit", "60"]
     if method == "milp":
         out += [f"--option={k}={v}" for k, v in MILP_HIGHS.items()]
+    if method == "milp-scip":
+        out += ["--option=engine=scip"]
     if method == "clustered-ls":
         out += ["--option=ils_iterations=1000000"]
     return out
@@ -198,7 +206,9 @@ def _cli_options(method: str) -> list[str]:
 @pytestmark_proc
 @pytest.mark.parametrize(("method", "sig"), [
     ("clustered-ga", signal.SIGINT), ("ga", signal.SIGINT), ("clustered-ls", signal.SIGINT),
-    ("ortools", signal.SIGINT), ("milp", signal.SIGINT), ("ga", signal.SIGTERM)])
+    ("ortools", signal.SIGINT), ("milp", signal.SIGINT), ("ga", signal.SIGTERM),
+    pytest.param("milp-scip", signal.SIGINT, marks=pytest.mark.skipif(
+        not _scip_available(), reason="PySCIPOpt is not installed"))])
 def test_ctrl_c_during_solve_writes_the_best_so_far_and_exits_130(
         tmp_path: Path, big_file: Path, big: Instance, method: str, sig: int) -> None:
     """A real signal 1 s into the solve: the process exits 130 within the bound, with one
@@ -206,8 +216,8 @@ def test_ctrl_c_during_solve_writes_the_best_so_far_and_exits_130(
     GA), and the output is a checked, feasible solution with status feasible."""
     out = tmp_path / "o.json"
     done, took = _signal_when_solving(
-        ["mrta_opt", "solve", str(big_file), "--method", method, *_cli_options(method),
-         "-o", str(out)], sig, delay=1.0)
+        ["mrta_opt", "solve", str(big_file), "--method", method.split("-scip")[0],
+         *_cli_options(method), "-o", str(out)], sig, delay=1.0)
     assert done.returncode == 130, done.stderr
     assert took < STOP_WITHIN_S + 0.5, f"{method} exited {took:.2f} s after the signal"
     assert done.stderr.strip().splitlines() == [

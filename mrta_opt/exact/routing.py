@@ -345,7 +345,7 @@ class _Model:
         capped = cap < n_t
         cands: list[NDArray[np.int64]] = list(sep.component_sets(x))
         cands += sep.greedy_sets(x, cap, deadline=deadline)
-        if exact_flow:
+        if exact_flow and not stop_requested():
             cands += sep.flow_sets(x, depot_in, None, deadline=deadline)
             if capped:
                 cands += sep.flow_sets(x, depot_in, cap, deadline=deadline)
@@ -455,6 +455,8 @@ class _Model:
         history: list[float] = []
         bound, rounds = -math.inf, 0
         for rounds in range(1, max_rounds + 1):
+            if stop_requested():  # HiGHS takes a second or more to set up a large LP
+                break
             self.set_time(deadline)
             h.run()
             if h.modelStatusToString(h.getModelStatus()) != "Optimal":

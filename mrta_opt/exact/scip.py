@@ -32,6 +32,7 @@ would have allowed.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -40,12 +41,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import interrupt
 from ..errors import InputError
 
 if TYPE_CHECKING:
     from .routing import Cut, _Model
 
 __all__ = ["ScipOutcome", "available", "branch_and_cut"]
+
+_log = logging.getLogger(__name__)
 
 
 def available() -> bool:
@@ -149,6 +153,9 @@ def _handler_class(pyscipopt: Any) -> type:
             """The root's binding cuts into the first LP; all of them into the cut pool."""
             m, infeasible = self.model, False
             for k, (p, val, lo, hi, binding) in enumerate(self.root_rows):
+                if k % 256 == 0 and self.should_stop():
+                    self.model.interruptSolve()
+                    break
                 row = m.createEmptyRowUnspec(name=f"root{k}",
                                              lhs=None if lo == -np.inf else lo,
                                              rhs=None if hi == np.inf else hi,
@@ -188,8 +195,10 @@ def _handler_class(pyscipopt: Any) -> type:
 
         def consenfops(self, constraints: Any, nusefulconss: Any, solinfeasible: Any,
                        objinfeasible: Any) -> dict[str, Any]:
+            # a pseudo solution gives no LP point to cut off: ask SCIP to solve the LP instead
+            # of branching (INFEASIBLE with every variable fixed would leave it nothing to do)
             routes, _ = self.rm.integer_cuts(self.values(None))
-            return {"result": result.FEASIBLE if routes is not None else result.INFEASIBLE}
+            return {"result": result.FEASIBLE if routes is not None else result.SOLVELP}
 
         def conssepalp(self, constraints: Any, nusefulconss: Any) -> dict[str, Any]:
             self._stop_check()
@@ -208,6 +217,31 @@ def _handler_class(pyscipopt: Any) -> type:
                 self.model.addVarLocksType(var, locktype, n, n)
 
     return RoutingCuts
+
+
+def _poll_class(pyscipopt: Any) -> type:
+    """An event handler that polls the stop flag whenever a node is focused or an LP solved.
+
+    Python's own signal handlers (SIGTERM) only run when Python code does; this gives them a
+    chance at every node and LP, not only where the constraint handler separates.
+    """
+    events = pyscipopt.SCIP_EVENTTYPE.NODEFOCUSED | pyscipopt.SCIP_EVENTTYPE.LPSOLVED
+
+    class Poll(pyscipopt.Eventhdlr):
+        def __init__(self, should_stop: Any) -> None:
+            self.should_stop = should_stop
+
+        def eventinit(self) -> None:
+            self.model.catchEvent(events, self)
+
+        def eventexit(self) -> None:
+            self.model.dropEvent(events, self)
+
+        def eventexec(self, event: Any) -> None:
+            if self.should_stop():
+                self.model.interruptSolve()
+
+    return Poll
 
 
 def branch_and_cut(model: _Model, *, incumbent: list[list[int]] | None, deadline: float,
@@ -245,6 +279,9 @@ def branch_and_cut(model: _Model, *, incumbent: list[list[int]] | None, deadline
     pyscipopt = _require()
     from pyscipopt.scip import ExprCons
 
+    if should_stop is not None and should_stop():  # before the model is even copied
+        return ScipOutcome(None, math.inf, -math.inf, "userinterrupt", 0, (), 0)
+
     lay = model.lay
     h = model.h
     upper = np.asarray(h.getLp().col_upper_)[: lay.n_arcs]
@@ -258,8 +295,6 @@ def branch_and_cut(model: _Model, *, incumbent: list[list[int]] | None, deadline
     m.setParam("randomization/randomseedshift", int(seed) % 2147483647)
     m.setParam("misc/allowstrongdualreds", False)
     m.setParam("misc/allowweakdualreds", False)
-    # Ctrl-C reaches mrta_opt.interrupt's handler, which the constraint handler polls
-    m.setParam("misc/catchctrlc", False)
     m.setParam("limits/gap", float(mip_rel_gap))
     m.setParam("limits/absgap", 1e-9)
     _set_time(m, deadline)
@@ -302,7 +337,10 @@ def branch_and_cut(model: _Model, *, incumbent: list[list[int]] | None, deadline
     sol = h.getSolution()
     activity = np.asarray(sol.row_value) if sol.value_valid else np.zeros(0)
     root_rows: list[tuple[NDArray[np.int64], NDArray[np.float64], float, float, bool]] = []
+    stop = should_stop or (lambda: False)
     for r in range(lp.num_row_):
+        if r % 256 == 0 and stop():
+            return ScipOutcome(None, math.inf, -math.inf, "userinterrupt", 0, (), len(live))
         seg = slice(starts[r], starts[r + 1])
         idx, val = index[seg], values[seg]
         if not (idx < lay.n_arcs).all():  # flow rows (HiGHS engine only) are not modelled here
@@ -322,7 +360,6 @@ def branch_and_cut(model: _Model, *, incumbent: list[list[int]] | None, deadline
         for q in np.flatnonzero(live < lay.x0).tolist():
             m.chgVarBranchPriority(var_list[q], 10)
 
-    stop = should_stop or (lambda: False)
     handler = _handler_class(pyscipopt)(model, x, live, flow_every, stop)
     handler.root_rows = root_rows
     m.includeConshdlr(handler, "routing_cuts", "DFJ, rounded and weighted capacity, path cuts",
@@ -335,10 +372,26 @@ def branch_and_cut(model: _Model, *, incumbent: list[list[int]] | None, deadline
         for q in np.flatnonzero(cols > 0.5).tolist():
             m.setSolVal(sol, var_list[q], 1.0)
         m.addSol(sol, free=True)
+    if stop():  # asked to stop while the model was being built: keep the incumbent
+        return ScipOutcome(None, math.inf, -math.inf, "userinterrupt", 0, (), len(live))
+    m.includeEventhdlr(_poll_class(pyscipopt)(stop), "mrta_stop", "polls the stop flag")
     _set_time(m, deadline)
-    m.optimize()
-
+    # SCIP's own Ctrl-C handler stops it inside long LP solves too, where no Python callback
+    # runs; a SIGINT it caught is then passed on to mrta_opt.interrupt for the caller to see
+    m.setParam("misc/catchctrlc", True)
+    try:
+        m.optimize()
+    except Exception as exc:
+        _log.warning("SCIP stopped with an error (%s); the incumbent and root bound stand", exc)
+        return ScipOutcome(None, math.inf, -math.inf, "error", 0, tuple(handler.found.values()),
+                           len(live))
     status = str(m.getStatus())
+    if status == "userinterrupt" and not stop():
+        # SCIP caught a Ctrl-C itself: hand it on, as a stop request inside the command
+        # line's handling() block, as the KeyboardInterrupt Python would have raised outside
+        if not interrupt.handled():
+            raise KeyboardInterrupt
+        interrupt.request()
     best = m.getBestSol() if m.getNSols() > 0 else None
     routes: list[list[int]] | None = None
     cost = math.inf

@@ -25,6 +25,8 @@ import time
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import interrupt
+
 __all__ = ["component_sets", "flow_sets", "greedy_sets", "required_entries", "violation",
            "weighted_violation"]
 
@@ -106,7 +108,7 @@ def flow_sets(xt: NDArray[np.float64], depot_in: NDArray[np.float64], cap: int |
     found: list[NDArray[np.int64]] = []
     seen: set[bytes] = set()
     for c0 in range(0, len(seeds), 64):
-        if time.perf_counter() >= deadline:
+        if time.perf_counter() >= deadline or interrupt.requested():
             break
         members, _ = min_cut_sets(n, rows.astype(np.int64), cols.astype(np.int64),
                                   np.ascontiguousarray(w, dtype=np.float64),
