@@ -88,6 +88,18 @@ def _dinic(n: int, nxt_first: NDArray[np.int64],
 
 
 @nb.njit(cache=True)
+def _add_arc(a: int, u: int, v: int, c: float, to: NDArray[np.int64],
+             base: NDArray[np.float64], nxt: NDArray[np.int64], first: NDArray[np.int64]) -> None:
+    """Arc ``u -> v`` of capacity ``c`` as residual pair ``a`` (forward), ``a + 1`` (back)."""
+    to[a], base[a] = v, c
+    nxt[a] = first[u]
+    first[u] = a
+    to[a + 1], base[a + 1] = u, 0.0
+    nxt[a + 1] = first[v]
+    first[v] = a + 1
+
+
+@nb.njit(cache=True)
 def min_cut_sets(n: int, tails: NDArray[np.int64], heads: NDArray[np.int64],
                  w: NDArray[np.float64], depot_in: NDArray[np.float64], unit: float,
                  seeds: NDArray[np.int64]) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
@@ -121,32 +133,16 @@ def min_cut_sets(n: int, tails: NDArray[np.int64], heads: NDArray[np.int64],
     big = 4.0 * (n + 2)
 
     for a in range(len(tails)):
-        u, v = tails[a], heads[a]
-        to[2 * k], base[2 * k] = v, w[a]
-        nxt[2 * k] = first[u]
-        first[u] = 2 * k
-        to[2 * k + 1], base[2 * k + 1] = u, 0.0
-        nxt[2 * k + 1] = first[v]
-        first[v] = 2 * k + 1
+        _add_arc(2 * k, tails[a], heads[a], w[a], to, base, nxt, first)
         k += 1
     for j in range(n):
         if depot_in[j] > 1e-6:
-            to[2 * k], base[2 * k] = j, depot_in[j]
-            nxt[2 * k] = first[s]
-            first[s] = 2 * k
-            to[2 * k + 1], base[2 * k + 1] = s, 0.0
-            nxt[2 * k + 1] = first[j]
-            first[j] = 2 * k + 1
+            _add_arc(2 * k, s, j, depot_in[j], to, base, nxt, first)
             k += 1
     sink_arc = np.empty(n, dtype=np.int64)
     for j in range(n):
         sink_arc[j] = 2 * k
-        to[2 * k], base[2 * k] = t, unit
-        nxt[2 * k] = first[j]
-        first[j] = 2 * k
-        to[2 * k + 1], base[2 * k + 1] = j, 0.0
-        nxt[2 * k + 1] = first[t]
-        first[t] = 2 * k + 1
+        _add_arc(2 * k, j, t, unit, to, base, nxt, first)
         k += 1
     members = np.zeros((len(seeds), n), dtype=np.bool_)
     values = np.empty(len(seeds), dtype=np.float64)
