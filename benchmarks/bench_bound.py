@@ -23,9 +23,8 @@ import types
 from pathlib import Path
 from typing import Any
 
-import highspy
-
 from mrta_opt import uniform
+from mrta_opt.exact._highs import new_highs
 from mrta_opt.exact.bound import certified_bound
 from mrta_opt.methods import solve
 
@@ -77,7 +76,7 @@ def main(argv: list[str] | None = None) -> None:
     cache: dict[str, Any] = (json.loads(cache_path.read_text())
                              if cache_path is not None and cache_path.exists() else {})
     dense = _old_lower_bound(a.dense_rev) if a.dense_max > 0 else None
-    print(f"# bench_bound: threads {a.threads}, HiGHS {highspy.Highs().version()}, Python "
+    print(f"# bench_bound: threads {a.threads}, HiGHS {new_highs().version()}, Python "
           f"{platform.python_version()}, {platform.processor() or platform.machine()}")
     print(f"{'instance':<26} {'method':<12} {'time':>8} {'bound':>11} {'best known':>11} "
           f"{'gap':>7}  notes")

@@ -1189,7 +1189,8 @@ class _SparseLP:
     def solve(self, seconds: float) -> tuple[str, float, NDArray[_F64] | None,
                                              NDArray[_F64] | None]:
         h = self.h
-        h.setOptionValue("time_limit", float(max(seconds, 1e-3)))
+        # measured: HiGHS' LP time limit counts this object's run time over all runs so far
+        h.setOptionValue("time_limit", float(h.getRunTime() + max(seconds, 1e-3)))
         h.run()
         status = h.modelStatusToString(h.getModelStatus())
         sol = h.getSolution()
@@ -1567,7 +1568,7 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
     best = -math.inf
     history: list[tuple[float, float, float]] = []
     obj: float | None = None
-    rounds, converged = 0, False
+    rounds, converged, retried = 0, False, False
     price_time = 0.0
     t_lp = t_price = t_sep = 0.0
     while rounds < max_rounds:
@@ -1577,8 +1578,16 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
         rounds += 1
         t1 = time.perf_counter()
         status, obj_r, values, duals = lp.solve(left if rounds > 1 else max(left, 1e-3))
+        if status not in ("Optimal", "Time limit reached") and not retried:
+            # a numerical failure on the warm basis: solve once more from scratch
+            _log.debug("round %d: HiGHS says %r; solving again without the basis", rounds,
+                       status)
+            lp.h.clearSolver()
+            retried = True
+            status, obj_r, values, duals = lp.solve(deadline - time.perf_counter())
         t_lp += time.perf_counter() - t1
         if duals is None:
+            _log.debug("round %d: %s, no duals", rounds, status)
             break
         obj = obj_r
         t1 = time.perf_counter()
@@ -1588,6 +1597,7 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
         best = max(best, bound)
         history.append((time.perf_counter() - t0, obj / scale, best / scale))
         if status != "Optimal" or values is None:
+            _log.debug("round %d: %s, stop", rounds, status)
             break
         if time.perf_counter() >= deadline:
             break
