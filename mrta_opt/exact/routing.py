@@ -81,6 +81,7 @@ from ..solution import Solution, evaluate
 from ..status import Status
 from . import separation as sep
 from ._highs import MipOptions, new_highs, parse_options, threads_for, unit_scale
+from .separation import Cut
 
 __all__ = ["lower_bound", "solve_milp"]
 
@@ -89,8 +90,6 @@ _log = logging.getLogger(__name__)
 _INT_TOL = 1e-5
 _FLOW_MAX_TASKS = 80
 _VIOL_TOL = 1e-4
-#: A cut: ``("S", task set)``, ``("W", task set)`` or ``("P", [end start, *path])``.
-Cut = tuple[str, NDArray[np.int64]]
 
 _EXTRA = {"engine": (str, "auto"), "flow_every": (int, 0), "scip_params": (dict, None),
           "start_priority": (bool, True),

@@ -36,16 +36,36 @@ import logging
 import math
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .. import interrupt
 from ..errors import InputError
+from .separation import Cut
 
-if TYPE_CHECKING:
-    from .routing import Cut, _Model
+
+class RoutingModel(Protocol):
+    """What the engine needs of the routing model (:class:`.routing._Model` provides it)."""
+
+    lay: Any
+    h: Any
+    cost: NDArray[np.float64]
+    n_base_rows: int
+
+    def cut_row(self, cut: Cut) -> tuple[NDArray[np.int64], NDArray[np.float64], float,
+                                         float]: ...
+
+    def integer_cuts(self, v: NDArray[np.float64]) -> tuple[list[list[int]] | None,
+                                                            list[Cut]]: ...
+
+    def fractional_cuts(self, v: NDArray[np.float64], limit: int = ...,
+                        deadline: float = ..., exact_flow: bool = ...) -> list[Cut]: ...
+
+    def columns_of(self, routes: Any) -> NDArray[np.float64]: ...
+
+    def route_cost(self, routes: Any) -> float: ...
 
 __all__ = ["ScipOutcome", "available", "branch_and_cut"]
 
@@ -105,7 +125,7 @@ def _handler_class(pyscipopt: Any) -> type:
     result = pyscipopt.SCIP_RESULT
 
     class RoutingCuts(pyscipopt.Conshdlr):
-        def __init__(self, model: _Model, arc_vars: Any, live: NDArray[np.int64],
+        def __init__(self, model: RoutingModel, arc_vars: Any, live: NDArray[np.int64],
                      flow_every: int, should_stop: Any) -> None:
             self.rm = model
             self.arc_vars = arc_vars
@@ -244,7 +264,7 @@ def _poll_class(pyscipopt: Any) -> type:
     return Poll
 
 
-def branch_and_cut(model: _Model, *, incumbent: list[list[int]] | None, deadline: float,
+def branch_and_cut(model: RoutingModel, *, incumbent: list[list[int]] | None, deadline: float,
                    seed: int, mip_rel_gap: float, node_limit: int | None,
                    flow_every: int = 0, start_priority: bool = True,
                    scip_params: dict[str, Any] | None = None,

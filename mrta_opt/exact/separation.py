@@ -27,10 +27,14 @@ from numpy.typing import NDArray
 
 from .. import interrupt
 
-__all__ = ["component_sets", "flow_sets", "greedy_sets", "required_entries", "violation",
+__all__ = ["Cut", "component_sets", "flow_sets", "greedy_sets", "required_entries", "violation",
            "weighted_violation"]
 
 _EPS = 1e-6
+
+#: A cut: ``("S", task set)``, ``("W", task set)`` or ``("P", [end start, *path])`` (the routing
+#: model writes each as a row; see :meth:`.routing._Model.cut_row`).
+Cut = tuple[str, NDArray[np.int64]]
 
 
 def required_entries(size: int, cap: int) -> int:
