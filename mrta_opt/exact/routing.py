@@ -444,9 +444,11 @@ class _Model:
 
     # ---- solves ---------------------------------------------------------------------------
     def set_time(self, deadline: float) -> None:
-        # measured: HiGHS applies time_limit to each run() separately
+        # measured (highspy 1.16): time_limit counts the run time of every run() on this
+        # object so far, not of the next run alone; without the offset each later root round
+        # stopped at "Time limit reached" and the cut loop ended early
         left = max(deadline - time.perf_counter(), 1e-3)
-        self.h.setOptionValue("time_limit", float(left))
+        self.h.setOptionValue("time_limit", float(self.h.getRunTime() + left))
 
     def root(self, deadline: float, max_rounds: int) -> tuple[float, int]:
         """LP cut loop; returns (proven LP bound, rounds)."""
