@@ -249,11 +249,22 @@ def _md(df: pd.DataFrame, floatfmt: str = ".3f") -> str:
     return "\n".join([header, sep, *body]) + "\n"
 
 
+def _footer(fig: Any, machine: str) -> Any:
+    """Put the "made by" line in a strip of its own under the axes; return the text."""
+    # the constrained layout keeps labels and neighbouring panels apart; it is told to leave
+    # the bottom 0.22 inch free for the footer
+    strip = min(0.22 / fig.get_figheight(), 0.2)
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        engine.set(rect=(0.0, strip, 1.0, 1.0 - strip))
+    return fig.text(0.01, strip * 0.25, f"made by python -m mrta_opt.compare on {machine}",
+                    fontsize=6, color="0.4")
+
+
 def _save_fig(fig: Any, path: Path, machine: str) -> None:
     import matplotlib.pyplot as plt
 
-    fig.text(0.01, 0.005, f"made by python -m mrta_opt.compare on {machine}", fontsize=6,
-             color="0.4")
+    _footer(fig, machine)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -280,7 +291,8 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
         if not pair:
             continue
         inst = paper_case(case, seed0)
-        fig, axes = plt.subplots(1, len(pair), figsize=(6 * len(pair), 6), squeeze=False)
+        fig, axes = plt.subplots(1, len(pair), figsize=(6 * len(pair), 6), squeeze=False,
+                                 layout="constrained")
         for ax, (m, e) in zip(axes[0], pair, strict=True):
             sol = Solution(e["routes"])
             plot_solution(inst, sol, ax=ax, title=f"case {case}, {m}: cost {e['row']['cost']:.1f}")
@@ -290,7 +302,7 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
     hist_cases = sorted({c for (c, s, m), e in entries.items() if e.get("history")})[:3]
     if hist_cases:
         fig, axes = plt.subplots(1, len(hist_cases), figsize=(5 * len(hist_cases), 4),
-                                 squeeze=False)
+                                 squeeze=False, layout="constrained")
         for ax, case in zip(axes[0], hist_cases, strict=True):
             hs = {m: entries[(case, seed0, m)]["history"] for m in ("clustered-ga", "ga")
                   if (case, seed0, m) in entries and entries[(case, seed0, m)].get("history")}
@@ -301,7 +313,7 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
     ok = df[~df["status"].isin(FAILED)].copy()
     if not ok.empty:
         ok["runtime"] = _col(ok, "runtime_s")
-        fig, ax = plt.subplots(figsize=(7, 4.5))
+        fig, ax = plt.subplots(layout="constrained", figsize=(7, 4.5))
         for method, g in ok.groupby("method"):
             t = g.groupby("case").agg(n=("n_tasks", "first"), a=("n_robots", "first"),
                                       t=("runtime", "mean"))
@@ -318,7 +330,7 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
     gaps = gap_table(df)
     if not gaps.empty and gaps["mean_gap_pct"].notna().any():
         piv = gaps.pivot(index="case", columns="method", values="mean_gap_pct")
-        fig, ax = plt.subplots(figsize=(8, 4.5))
+        fig, ax = plt.subplots(layout="constrained", figsize=(8, 4.5))
         piv.plot.bar(ax=ax, rot=0)
         ax.set_ylabel("gap to best proven bound (%)")
         ax.set_title("Certified optimality gap by method (mean over seeds)")

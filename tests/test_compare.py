@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 import time
 from pathlib import Path
@@ -153,3 +154,31 @@ def test_a_damaged_cache_entry_is_redone(tmp_path: Path, damage: str) -> None:
     assert not any("already done" in n for n in notes)
     assert second["cost"].tolist() == first["cost"].tolist()
     assert json.loads(entry.read_text())["row"]["cost"] == first["cost"].iloc[0]
+
+
+def test_figure_footer_and_labels_do_not_overlap() -> None:
+    """Report figures keep the footer in its own strip and neighbouring panels' labels apart."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mrta_opt.report import _footer
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4), layout="constrained")
+    for ax in axes:
+        ax.plot([1, 10, 100], [22500, 12000, 4000])
+        ax.set_xscale("log")
+        ax.set_xlabel("number of fitness evaluations (NFE)")
+        ax.set_ylabel("total cost")
+    footer = _footer(fig, "a machine with a long name, 2 cores, Python 3.11.7, Linux 6.18.44")
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]
+    foot = footer.get_window_extent(renderer)
+    for ax in axes:
+        assert not foot.overlaps(ax.xaxis.label.get_window_extent(renderer))
+        assert not foot.overlaps(ax.get_tightbbox(renderer))
+    for left, right in itertools.pairwise(axes):
+        assert not right.yaxis.label.get_window_extent(renderer).overlaps(
+            left.get_window_extent(renderer))
+    plt.close(fig)
