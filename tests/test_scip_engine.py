@@ -182,3 +182,24 @@ def test_table1_case3_seed1_is_proven_optimal() -> None:
     warm = solve(inst, "clustered-ls", seed=0)
     res = solve(inst, "milp", engine="scip", time_limit=120, warm_start=warm.solution)
     assert res.status is Status.OPTIMAL
+
+
+@pytest.mark.parametrize("engine", ["scip", "highs"])
+def test_tasks_almost_on_the_starts_keep_a_valid_bound(engine: str) -> None:
+    """Nine tasks within 1e-7 of two starts 1 apart: the objective is as small as the LP
+    tolerances, and the bound must still not pass the exhaustive optimum (found by review)."""
+    starts = np.array([[0.0, 0.0], [1.0, 0.05]])
+    rng = np.random.default_rng(5)
+    tasks = starts[rng.integers(0, 2, 9)] + rng.uniform(-1e-7, 1e-7, (9, 2))
+    inst = Instance(starts, tasks, max_tasks_per_robot=6, return_to_start=True)
+    expected = brute_force_optimum(inst)
+    res = solve(inst, "milp", engine=engine, heuristic="nearest")
+    assert res.lower_bound is not None and res.lower_bound <= expected * (1 + 1e-9)
+    assert res.status is Status.OPTIMAL
+    assert res.cost == pytest.approx(expected, rel=1e-6)
+
+
+def test_a_limit_before_any_bound_reports_none_not_scip_infinity() -> None:
+    """A limit hit before SCIP has a bound gives lower_bound None, never SCIP's -1e20."""
+    res = solve(uniform(60, 6, seed=1), "milp", engine="scip", time_limit=1e-3)
+    assert res.lower_bound is None or res.lower_bound > -1e19

@@ -865,8 +865,38 @@ def _write_model(h: Any, path: str) -> None:
         raise InputError("write_model", f"is {path!r}; HiGHS could not write the model there")
 
 
-def _scaled_run(instance: Instance, **kwargs: Any) -> Result:
+def _objective_scale(instance: Instance) -> float:
+    """A power of two for the model's units: :func:`._highs.unit_scale`, then lifted further
+    while the average arc of a greedy route set is below 1 (and the longest arc below 1e9).
+
+    The LP solvers judge optimality with absolute tolerances near 1e-7. When the tasks sit
+    almost on the starts, the whole objective is that small even with a longest arc near 1,
+    and both engines reported a bound above the optimum (found by review, 9 tasks within 1e-7
+    of two starts 1 apart). Powers of two scale exactly, so nothing else changes.
+    """
     f = unit_scale(instance)
+    if instance.n_tasks == 0:
+        return f
+    routes = nearest_routes(instance)
+    level = f * sum(_route_length(instance, i, r) for i, r in enumerate(routes)) / (
+        instance.n_tasks)
+    longest = f * max(float(instance.robot_task.max(initial=0.0)),
+                      float(instance.task_task.max(initial=0.0)))
+    while 0.0 < level < 1.0 and longest * 2.0 <= 1e9:
+        f, level, longest = f * 2.0, level * 2.0, longest * 2.0
+    return f
+
+
+def _route_length(instance: Instance, i: int, route: Sequence[int]) -> float:
+    if not route:
+        return 0.0
+    rt, tt = instance.robot_task, instance.task_task
+    total = float(rt[i, route[0]]) + sum(float(tt[a, b]) for a, b in itertools.pairwise(route))
+    return total + (float(rt[i, route[-1]]) if instance.return_to_start else 0.0)
+
+
+def _scaled_run(instance: Instance, **kwargs: Any) -> Result:
+    f = _objective_scale(instance)
     if f == 1.0:
         return _run(instance, **kwargs)
     scaled = instance.with_(robots=instance.robots * f, tasks=instance.tasks * f)

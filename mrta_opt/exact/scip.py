@@ -310,7 +310,28 @@ def branch_and_cut(model: RoutingModel, *, incumbent: list[list[int]] | None, de
         keep |= model.columns_of(incumbent)[: lay.n_arcs] > 0.5
     live = np.flatnonzero(keep).astype(np.int64)
 
+    if time.perf_counter() >= deadline - 0.05:  # no time left to copy the model into SCIP
+        return ScipOutcome(None, math.inf, -math.inf, "timelimit", 0, (), len(live))
     m = pyscipopt.Model("mrta-routing")
+    try:
+        return _solve(m, pyscipopt, ExprCons, model, live, incumbent=incumbent,
+                      deadline=deadline, seed=seed, mip_rel_gap=mip_rel_gap,
+                      node_limit=node_limit, flow_every=flow_every,
+                      start_priority=start_priority, scip_params=scip_params,
+                      should_stop=should_stop)
+    finally:
+        # the model and its plugins hold each other; without free() each solve's SCIP and
+        # HiGHS models stay until a full garbage collection (measured: +34 MB a solve)
+        m.free()
+
+
+def _solve(m: Any, pyscipopt: Any, ExprCons: Any, model: RoutingModel,
+           live: NDArray[np.int64], *, incumbent: list[list[int]] | None, deadline: float,
+           seed: int, mip_rel_gap: float, node_limit: int | None, flow_every: int,
+           start_priority: bool, scip_params: dict[str, Any] | None,
+           should_stop: Any) -> ScipOutcome:
+    """Build the SCIP model ``m`` on the ``live`` arcs and solve it (see branch_and_cut)."""
+    lay, h = model.lay, model.h
     m.hideOutput()
     m.setParam("randomization/randomseedshift", int(seed) % 2147483647)
     m.setParam("misc/allowstrongdualreds", False)
@@ -359,8 +380,9 @@ def branch_and_cut(model: RoutingModel, *, incumbent: list[list[int]] | None, de
     root_rows: list[tuple[NDArray[np.int64], NDArray[np.float64], float, float, bool]] = []
     stop = should_stop or (lambda: False)
     for r in range(lp.num_row_):
-        if r % 256 == 0 and stop():
-            return ScipOutcome(None, math.inf, -math.inf, "userinterrupt", 0, (), len(live))
+        if r % 256 == 0 and (stop() or time.perf_counter() >= deadline):
+            return ScipOutcome(None, math.inf, -math.inf,
+                               "userinterrupt" if stop() else "timelimit", 0, (), len(live))
         seg = slice(starts[r], starts[r + 1])
         idx, val = index[seg], values[seg]
         if not (idx < lay.n_arcs).all():  # flow rows (HiGHS engine only) are not modelled here
@@ -422,6 +444,8 @@ def branch_and_cut(model: RoutingModel, *, incumbent: list[list[int]] | None, de
         if routes is not None:
             cost = model.route_cost(routes)
     bound = float(m.getDualbound())
+    if abs(bound) >= 1e19:  # SCIP's infinity: no bound yet
+        bound = -math.inf
     if status == "infeasible":
         bound = math.inf  # no route set over these arcs beats the cutoff: the incumbent wins
     return ScipOutcome(routes, cost, bound, status, int(m.getNNodes()),
