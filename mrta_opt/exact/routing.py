@@ -463,7 +463,9 @@ class _Model:
             if h.modelStatusToString(h.getModelStatus()) != "Optimal":
                 break
             obj = h.getInfo().objective_function_value
-            bound = max(bound, obj)
+            # the duals' bound, not the LP's objective: the objective is only as good as the
+            # solver's absolute tolerances, which a tiny objective does not dwarf
+            bound = max(bound, self.safe_bound()[0])
             history.append(obj)
             if time.perf_counter() >= deadline or stop_requested():
                 break
@@ -477,27 +479,52 @@ class _Model:
             self.flush()
         return bound, rounds
 
+    def safe_bound(self) -> tuple[float, NDArray[np.float64] | None]:
+        """A bound from the last LP's duals that holds whatever the solver's tolerances did.
+
+        With row duals ``pi`` clipped to the signs their row bounds allow and ``rc = c - A^T pi``
+        computed here, every ``x`` within the rows and column bounds has ``c x = pi A x + rc x
+        >= D(pi) + sum_j min(rc_j l_j, rc_j u_j)``, ``D(pi)`` taking each row's lower bound
+        where ``pi_r > 0`` and its upper bound where ``pi_r < 0``. Nothing here needs the LP to
+        be optimal or its tolerances to be small next to the objective. Returns the bound and
+        ``rc`` (``-inf, None`` without valid duals).
+        """
+        import scipy.sparse as sparse
+
+        h = self.h
+        sol = h.getSolution()
+        if not sol.dual_valid:
+            return -math.inf, None
+        lp = h.getLp()
+        a = lp.a_matrix_
+        shape = (lp.num_row_, lp.num_col_)
+        parts = (np.asarray(a.value_), np.asarray(a.index_), np.asarray(a.start_))
+        mat = (sparse.csr_matrix(parts, shape=shape) if a.format_.name == "kRowwise"
+               else sparse.csc_matrix(parts, shape=shape))
+        pi = np.asarray(sol.row_dual, dtype=np.float64)
+        lo, hi = np.asarray(lp.row_lower_), np.asarray(lp.row_upper_)
+        pi = np.where(((pi > 0) & ~np.isfinite(lo)) | ((pi < 0) & ~np.isfinite(hi)), 0.0, pi)
+        dual = float(np.where(pi > 0, pi * np.where(pi > 0, lo, 0.0), 0.0).sum()
+                     + np.where(pi < 0, pi * np.where(pi < 0, hi, 0.0), 0.0).sum())
+        rc = np.asarray(lp.col_cost_, dtype=np.float64) - mat.T @ pi
+        cl, cu = np.asarray(lp.col_lower_), np.asarray(lp.col_upper_)
+        cols = float(np.minimum(rc * cl, rc * cu).sum())
+        return dual + cols, rc
+
     def fix_by_reduced_cost(self, lp_bound: float, upper: float) -> int:
         """Fix to 0 every arc that no solution cheaper than ``upper`` can use.
 
-        Only valid with the duals of an LP solved to optimality and with that same LP's
-        objective: a root loop cut short by the deadline (or followed by added rows) leaves
-        duals that prove nothing, and fixing on them could cut off the optimum and so report a
-        bound above it. ``lp_bound`` (the best of earlier rounds) is therefore not used for the
-        slack, only as a sanity cap.
+        From :meth:`safe_bound`: a route set using arc ``a`` costs at least
+        ``safe + max(rc_a, 0)``, so an arc with ``rc_a > upper - safe`` is in none cheaper than
+        ``upper``. The duals need not be optimal (a root loop cut short leaves valid, weaker
+        ones); ``lp_bound`` is kept for the callers' sake.
         """
         h = self.h
-        if h.modelStatusToString(h.getModelStatus()) != "Optimal":
+        safe, rc = self.safe_bound()
+        if rc is None or not math.isfinite(safe):
             return 0
-        sol = h.getSolution()
-        if not sol.dual_valid:
-            return 0
-        lp_obj = min(float(h.getInfo().objective_function_value), lp_bound)
-        rc = np.array(sol.col_dual)
-        v = np.array(sol.col_value)
-        slack = upper - lp_obj + 1e-6 * max(1.0, abs(upper))
-        rc, v = rc[: self.lay.n_arcs], v[: self.lay.n_arcs]
-        fix = np.flatnonzero((rc > slack) & (v < 1e-9))
+        slack = upper - safe + 1e-9 * max(1.0, abs(upper))
+        fix = np.flatnonzero(rc[: self.lay.n_arcs] > slack)
         if fix.size:
             h.changeColsBounds(len(fix), fix.astype(np.int32), np.zeros(len(fix)),
                                np.zeros(len(fix)))
