@@ -75,7 +75,7 @@ from ..constructive import nearest_routes
 from ..errors import InputError
 from ..instance import Instance
 from ..interrupt import requested as stop_requested
-from ..localsearch import LSParams, improve_routes
+from ..localsearch import LSParams, improve_routes, route_cost
 from ..result import Result
 from ..solution import Solution, evaluate
 from ..status import Status
@@ -904,22 +904,12 @@ def _objective_scale(instance: Instance) -> float:
     f = unit_scale(instance)
     if instance.n_tasks == 0:
         return f
-    routes = nearest_routes(instance)
-    level = f * sum(_route_length(instance, i, r) for i, r in enumerate(routes)) / (
-        instance.n_tasks)
+    level = f * route_cost(instance, nearest_routes(instance)) / instance.n_tasks
     longest = f * max(float(instance.robot_task.max(initial=0.0)),
                       float(instance.task_task.max(initial=0.0)))
     while 0.0 < level < 1.0 and longest * 2.0 <= 1e9:
         f, level, longest = f * 2.0, level * 2.0, longest * 2.0
     return f
-
-
-def _route_length(instance: Instance, i: int, route: Sequence[int]) -> float:
-    if not route:
-        return 0.0
-    rt, tt = instance.robot_task, instance.task_task
-    total = float(rt[i, route[0]]) + sum(float(tt[a, b]) for a, b in itertools.pairwise(route))
-    return total + (float(rt[i, route[-1]]) if instance.return_to_start else 0.0)
 
 
 def _scaled_run(instance: Instance, **kwargs: Any) -> Result:

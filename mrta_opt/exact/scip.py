@@ -146,6 +146,19 @@ def _handler_class(pyscipopt: Any) -> type:
             v[self.live] = np.asarray(self.model.getSolVal(sol, self.arc_vars), dtype=float)
             return v
 
+        def row(self, name: str, p: NDArray[np.int64], val: NDArray[np.float64], lo: float,
+                hi: float) -> Any:
+            """A global, removable SCIP row ``lo <= val . arc[p] <= hi`` (caller releases it)."""
+            m = self.model
+            row = m.createEmptyRowUnspec(name=name, lhs=None if lo == -np.inf else lo,
+                                         rhs=None if hi == np.inf else hi, local=False,
+                                         modifiable=False, removable=True)
+            m.cacheRowExtensions(row)
+            for q, c in zip(p.tolist(), val.tolist(), strict=True):
+                m.addVarToRow(row, self.var_list[q], c)
+            m.flushRowExtensions(row)
+            return row
+
         def add(self, cuts: list[Cut], force: bool) -> tuple[int, bool]:
             """Add cuts as global rows (and to the pool); (added, some row is infeasible)."""
             m, added, infeasible = self.model, 0, False
@@ -153,14 +166,7 @@ def _handler_class(pyscipopt: Any) -> type:
                 idx, val, lo, hi = self.rm.cut_row(cut)
                 p = self.pos[idx]
                 keep = p >= 0
-                row = m.createEmptyRowUnspec(name=f"{cut[0]}{self.n_cuts}",
-                                             lhs=None if lo == -np.inf else lo,
-                                             rhs=None if hi == np.inf else hi,
-                                             local=False, modifiable=False, removable=True)
-                m.cacheRowExtensions(row)
-                for q, c in zip(p[keep].tolist(), val[keep].tolist(), strict=True):
-                    m.addVarToRow(row, self.var_list[q], c)
-                m.flushRowExtensions(row)
+                row = self.row(f"{cut[0]}{self.n_cuts}", p[keep], val[keep], lo, hi)
                 infeasible |= bool(m.addCut(row, forcecut=force))
                 m.addPoolCut(row)
                 m.releaseRow(row)
@@ -176,14 +182,7 @@ def _handler_class(pyscipopt: Any) -> type:
                 if k % 256 == 0 and self.should_stop():
                     self.model.interruptSolve()
                     break
-                row = m.createEmptyRowUnspec(name=f"root{k}",
-                                             lhs=None if lo == -np.inf else lo,
-                                             rhs=None if hi == np.inf else hi,
-                                             local=False, modifiable=False, removable=True)
-                m.cacheRowExtensions(row)
-                for q, c in zip(p.tolist(), val.tolist(), strict=True):
-                    m.addVarToRow(row, self.var_list[q], c)
-                m.flushRowExtensions(row)
+                row = self.row(f"root{k}", p, val, lo, hi)
                 if binding:
                     infeasible |= bool(m.addCut(row, forcecut=True))
                 m.addPoolCut(row)
