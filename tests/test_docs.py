@@ -17,7 +17,7 @@ SUFFIXES = {".py", ".md", ".txt", ".rst", ".toml", ".cfg", ".ipynb"}
 PAGE = re.compile(r"(docs/)?\b([A-Z][A-Z0-9_]*\.md)\b")
 NOT_DOCS = {"README.md", "CHANGELOG.md"}
 #: Phrases that point outside the repository, to notes a user does not have.
-OUTSIDE = ("design notes", "../shared", "/work/shared")
+OUTSIDE = ("design notes", "../shared", "shared/design")
 
 
 def _files() -> list[Path]:

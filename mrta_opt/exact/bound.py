@@ -396,6 +396,23 @@ def _inside_counts(cut_ptr: NDArray[_I64], cut_mem: NDArray[_I64], n: int,
 
 
 @nb.njit(cache=True)
+def _grow_front(u: int, nf: int, indptr: NDArray[_I64], indices: NDArray[_I64],
+            weights: NDArray[_F64], in_set: NDArray[np.bool_], in_front: NDArray[np.bool_],
+            front: NDArray[_I64], conn: NDArray[_F64]) -> int:  # pragma: no cover
+    """Add task ``u``'s neighbours outside the set to the frontier and their connection to the
+    set; returns the new frontier length."""
+    for e in range(indptr[u], indptr[u + 1]):
+        v = indices[e]
+        if not in_set[v]:
+            if not in_front[v]:
+                in_front[v] = True
+                front[nf] = v
+                nf += 1
+            conn[v] += weights[e]
+    return nf
+
+
+@nb.njit(cache=True)
 def _greedy_grow(indptr: NDArray[_I64], indices: NDArray[_I64], weights: NDArray[_F64],
                  depot_in: NDArray[_F64], cap: int, seeds: NDArray[_I64], max_size: int,
                  eps: float) -> tuple[NDArray[_I64], NDArray[_I64], NDArray[_F64],
@@ -426,15 +443,7 @@ def _greedy_grow(indptr: NDArray[_I64], indices: NDArray[_I64], weights: NDArray
         size = 1
         inside = 0.0
         ysum = depot_in[seed]
-        nf = 0
-        for e in range(indptr[seed], indptr[seed + 1]):
-            v = indices[e]
-            if not in_set[v]:
-                if not in_front[v]:
-                    in_front[v] = True
-                    front[nf] = v
-                    nf += 1
-                conn[v] += weights[e]
+        nf = _grow_front(seed, 0, indptr, indices, weights, in_set, in_front, front, conn)
         br, bw = eps, eps
         while size < max_size:
             bi, bv = -1, eps
@@ -453,14 +462,7 @@ def _greedy_grow(indptr: NDArray[_I64], indices: NDArray[_I64], weights: NDArray
             size += 1
             inside += conn[u]
             ysum += depot_in[u]
-            for e in range(indptr[u], indptr[u + 1]):
-                v = indices[e]
-                if not in_set[v]:
-                    if not in_front[v]:
-                        in_front[v] = True
-                        front[nf] = v
-                        nf += 1
-                    conn[v] += weights[e]
+            nf = _grow_front(u, nf, indptr, indices, weights, in_set, in_front, front, conn)
             r = (size + cap - 1) // cap
             vr = r - (size - inside)
             if vr > br:
