@@ -511,13 +511,13 @@ class _Model:
         cols = float(np.minimum(rc * cl, rc * cu).sum())
         return dual + cols, rc
 
-    def fix_by_reduced_cost(self, lp_bound: float, upper: float) -> int:
+    def fix_by_reduced_cost(self, upper: float) -> int:
         """Fix to 0 every arc that no solution cheaper than ``upper`` can use.
 
         From :meth:`safe_bound`: a route set using arc ``a`` costs at least
         ``safe + max(rc_a, 0)``, so an arc with ``rc_a > upper - safe`` is in none cheaper than
         ``upper``. The duals need not be optimal (a root loop cut short leaves valid, weaker
-        ones); ``lp_bound`` is kept for the callers' sake.
+        ones).
         """
         h = self.h
         safe, rc = self.safe_bound()
@@ -678,7 +678,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
         return Result("lp-bound", Status.NO_SOLUTION, None, lower_bound=lp_bound,
                       runtime_s=time.perf_counter() - t0, stage_times=stage, info=info)
 
-    fixed = model.fix_by_reduced_cost(lp_bound, best_cost) if math.isfinite(best_cost) else 0
+    fixed = model.fix_by_reduced_cost(best_cost) if math.isfinite(best_cost) else 0
     info["fixed_by_reduced_cost"] = fixed
     info["engine"] = engine
     if engine == "scip":
