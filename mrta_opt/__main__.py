@@ -144,14 +144,12 @@ _AS_PROCESS = False
 
 
 def _ignore_further_signals() -> None:
-    """The process is ending after a Ctrl-C: another one now could only interrupt an atexit
-    hook (a traceback) or kill it mid-exit, so SIGINT and SIGTERM are ignored from here on.
-    Only when main() is the program: a Python caller keeps its Ctrl-C."""
-    import signal
+    """The process is ending after a Ctrl-C (:func:`mrta_opt.interrupt.settle`); only when
+    main() is the program: a Python caller keeps its Ctrl-C."""
+    from . import interrupt
 
     if _AS_PROCESS:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.SIG_IGN)
+        interrupt.settle()
 
 
 def _same_path(a: str, b: str) -> bool:

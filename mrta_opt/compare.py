@@ -605,9 +605,6 @@ def config_from_args(a: argparse.Namespace) -> RunConfig:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``python -m mrta_opt.compare``; returns the exit status (130 when interrupted)."""
-    from . import __main__ as cli
-
-    cli._AS_PROCESS = argv is None  # see mrta_opt.__main__.main
     a = build_parser().parse_args(argv)
     try:
         cfg = config_from_args(a)
@@ -619,9 +616,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except (RunInterrupted, KeyboardInterrupt) as e:
         # a KeyboardInterrupt here came while the tables were written: they are atomic
-        from .__main__ import _ignore_further_signals
-
-        _ignore_further_signals()  # another Ctrl-C now could only break the exit
+        if argv is None:  # the program, not a Python caller, who keeps its Ctrl-C
+            interrupt.settle()
         print(e if isinstance(e, RunInterrupted) else "interrupted; rerun to resume",
               file=sys.stderr)
         return 130

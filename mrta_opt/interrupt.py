@@ -20,6 +20,9 @@ The API is small, and it is shared by every method and engine:
 ``restore_ctrl_c()``
     Around a compiled call: without :func:`handling`, a Ctrl-C inside numba code surfaces as
     that SystemError; this turns it back into the KeyboardInterrupt it is.
+``settle()``
+    When the program ends after a stop: further signals are ignored, so that nothing can break
+    the exit, and the process ends with the status it returns.
 ``shared()`` / ``watching(token)``
     For worker processes: the parent opens ``shared()``, hands the token it yields to each job,
     and the job runs inside ``watching(token)``. From then on ``requested()`` in the worker
@@ -38,8 +41,8 @@ import threading
 from collections.abc import Iterator
 from types import FrameType
 
-__all__ = ["clear", "handled", "handling", "request", "requested", "restore_ctrl_c", "shared",
-           "watching"]
+__all__ = ["clear", "handled", "handling", "request", "requested", "restore_ctrl_c", "settle",
+           "shared", "watching"]
 
 _flag = False
 #: Stop files this process creates on request(): one per open shared() block.
@@ -124,6 +127,25 @@ def restore_ctrl_c() -> Iterator[None]:
         if isinstance(cause, KeyboardInterrupt):
             raise KeyboardInterrupt from None
         raise
+
+
+def settle() -> None:
+    """The program is ending after a stop: make its exit status the one it returns.
+
+    Another SIGINT or SIGTERM now could only interrupt an atexit hook (a traceback) or kill the
+    process mid-exit, so both are ignored from here on. And CPython remembers a
+    KeyboardInterrupt that escaped any embedded evaluation (``PyRun_*``; some compiled modules
+    run part of their import that way), even one the program then caught, and after the exit
+    kills itself with SIGINT: status -2 instead of the 130 returned. One successful evaluation
+    resets that memory. Call it only from a program's own ``main``: a Python caller keeps its
+    Ctrl-C.
+    """
+    import ctypes
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    with contextlib.suppress(AttributeError, OSError):
+        ctypes.pythonapi.PyRun_SimpleString(b"pass")
 
 
 @contextlib.contextmanager

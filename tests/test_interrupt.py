@@ -331,3 +331,21 @@ def test_the_scip_engine_stops_on_a_request_too() -> None:
         interrupt.clear()
     assert took < 1.0 + STOP_WITHIN_S and res.checked and res.info["interrupted"]
     assert res.status in (Status.FEASIBLE, Status.OPTIMAL)  # optimal only if proven in time
+
+
+@pytest.mark.parametrize("settled, status", [(False, -signal.SIGINT), (True, 130)])
+def test_a_caught_interrupt_from_an_import_still_ends_with_status_130(
+        tmp_path: Path, settled: bool, status: int) -> None:
+    """A KeyboardInterrupt that escaped an embedded evaluation (as in some compiled modules'
+    import) is remembered by CPython, which then kills a ``python -m`` program with SIGINT after
+    a clean exit: settle() makes the status the one the program returns."""
+    (tmp_path / "probe.py").write_text(
+        "import ctypes, sys\n"
+        "from mrta_opt import interrupt\n"
+        "ctypes.pythonapi.PyRun_SimpleString(b'raise KeyboardInterrupt')\n"
+        f"if {settled}:\n"
+        "    interrupt.settle()\n"
+        "sys.exit(130)\n")
+    proc = subprocess.run([sys.executable, "-m", "probe"], capture_output=True, text=True,
+                          timeout=60, cwd=tmp_path)
+    assert proc.returncode == status, proc.stderr
