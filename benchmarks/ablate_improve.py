@@ -1,6 +1,7 @@
 """Ablation of the clustered-ls improvement: which moves and settings earn their keep.
 
-Starts every variant from the same route set (the clustered GA's when ``mrta_opt.pipeline``
+Starts every variant from the same route set (the clustered GA's when
+``mrta_opt.methods.clustered_ga``
 exists, else ``nearest``) on Table 1 cases 2-5, and prints each variant's mean cost relative
 to the full default configuration and its mean time. Run: ``python benchmarks/ablate_improve.py``.
 """
@@ -15,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from mrta_opt import paper_case
-from mrta_opt.localsearch import MOVES, LSParams, improve_routes
-from mrta_opt.methods import solve
+from mrta_opt.blocks.localsearch import MOVES, LSParams, improve_routes
+from mrta_opt.methods.registry import solve
 
 
 def variants(base: LSParams) -> dict[str, LSParams]:
@@ -59,8 +60,8 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     import importlib.util
 
-    start = args.start or ("clustered-ga" if importlib.util.find_spec("mrta_opt.pipeline")
-                           else "nearest")
+    have_ga = importlib.util.find_spec("mrta_opt.methods.clustered_ga") is not None
+    start = args.start or ("clustered-ga" if have_ga else "nearest")
     cases = [int(c) for c in args.cases.split(",")]
     seeds = [int(s) for s in args.seeds.split(",")]
     over = {k: int(v) if v.isdigit() else float(v)

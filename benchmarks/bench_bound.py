@@ -1,4 +1,4 @@
-"""Measure the certified lower bound of :mod:`mrta_opt.exact.bound` (``exact.lower_bound``).
+"""Measure the certified lower bound of :mod:`mrta_opt.blocks.exact.bound` (``exact.lower_bound``).
 
 For each instance: the bound and its time, the best known cost (``solve(inst, "clustered-ls")``)
 and the gap between them; on small instances also the dense LP bound of an earlier commit's
@@ -24,9 +24,9 @@ from pathlib import Path
 from typing import Any
 
 from mrta_opt import uniform
-from mrta_opt.exact._highs import new_highs
-from mrta_opt.exact.bound import certified_bound
-from mrta_opt.methods import solve
+from mrta_opt.blocks.exact._highs import new_highs
+from mrta_opt.blocks.exact.bound import certified_bound
+from mrta_opt.methods.registry import solve
 
 _REPO = Path(__file__).resolve().parent.parent
 #: the last commit whose ``lower_bound`` solved the dense LP
@@ -44,7 +44,7 @@ def _old_lower_bound(rev: str) -> Any:
                           "import mrta_opt_dense_separation as sep")
         src = src.replace("from ._highs import", "from mrta_opt_dense__highs import")
         mod = types.ModuleType(f"mrta_opt_dense_{name}")
-        mod.__package__ = "mrta_opt.exact"
+        mod.__package__ = "mrta_opt.blocks.exact"
         sys.modules[mod.__name__] = mod
         exec(compile(src, f"{rev}:mrta_opt/exact/{name}.py", "exec"), mod.__dict__)
     return sys.modules["mrta_opt_dense_routing"].lower_bound

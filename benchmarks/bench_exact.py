@@ -14,9 +14,9 @@ import time
 import highspy
 
 from mrta_opt import paper_case, uniform
-from mrta_opt.exact import lower_bound
-from mrta_opt.methods import solve
-from mrta_opt.result import Result
+from mrta_opt.blocks.exact import lower_bound
+from mrta_opt.core.result import Result
+from mrta_opt.methods.registry import solve
 
 
 def _row(label: str, res: Result, wall: float) -> str:

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from mrta_opt import paper_case
-from mrta_opt.methods import solve
+from mrta_opt.methods.registry import solve
 
 COST_TARGET = 1.02
 TIME_TARGET = 0.1
@@ -33,14 +33,14 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     cases = [int(c) for c in args.cases.split(",")]
     seeds = [int(s) for s in args.seeds.split(",")]
-    have_ortools = importlib.util.find_spec("mrta_opt.reference") is not None
+    have_ortools = importlib.util.find_spec("mrta_opt.methods.ortools") is not None
 
     # load (or compile) the numba kernels before anything is timed
     t = time.perf_counter()
     solve(paper_case(1, 0), "clustered-ls", seed=0)
     print(f"warm-up (kernel load/compile, case 1): {time.perf_counter() - t:.2f} s")
     print(f"python {platform.python_version()}, OR-Tools GLS {args.ortools_time:g} s"
-          + ("" if have_ortools else " (mrta_opt.reference missing: skipped)"))
+          + ("" if have_ortools else " (mrta_opt.methods.ortools missing: skipped)"))
     print(f"{'case':>4} {'seed':>4} {'ga cost':>9} {'ls cost':>9} {'ort cost':>9} "
           f"{'ga s':>6} {'ls s':>6} {'ort s':>6} {'ga/ort':>7} {'ls/ort':>7} {'ls/ga':>7} "
           f"{'t ls/ort':>8}")

@@ -4,7 +4,7 @@ Usage: ``python benchmarks/bench_mmp.py [--seeds 0,1,2,3,4] [--cases 1,2,3,4,5] 
 
 Prints measured numbers only. Weights are trained once (10 noise-free demonstrations, 20
 buildings, 4 robots; the train-mmp defaults) and reused for every case and both variants; every
-allocation is also passed through the toolkit's independent check (``mrta_opt.methods.solve`` with
+allocation is also passed through the toolkit's independent check (``mrta_opt.solve`` with
 the same weights) so a row is only reported for feasible routes. Wall-clock numbers come from a
 machine shared with other jobs: read them as rough, and the bid counts as the real comparison.
 """
@@ -18,7 +18,11 @@ import time
 import numpy as np
 import pandas as pd
 
-from mrta_opt.imitation.evaluation import (
+from mrta_opt.blocks.imitation.expert import THETA_STAR, Expert, make_demonstrations
+from mrta_opt.blocks.imitation.train import TrainConfig, train
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.solution import Solution, evaluate
+from mrta_opt.experiments.fire import (
     NEAREST_WEIGHTS,
     cosine,
     evaluate_cases,
@@ -26,10 +30,6 @@ from mrta_opt.imitation.evaluation import (
     table5,
     teacher_forced,
 )
-from mrta_opt.imitation.expert import THETA_STAR, Expert, make_demonstrations
-from mrta_opt.imitation.train import TrainConfig, train
-from mrta_opt.instance import Instance
-from mrta_opt.solution import Solution, evaluate
 
 
 def _ints(text: str) -> list[int]:
@@ -82,8 +82,8 @@ def main() -> None:
             raise SystemExit(f"infeasible allocation on {inst.name}: {ev.reason}")
 
     # every reported variant also goes once through the registry's solve() and its check
-    from mrta_opt.imitation.scenario import fire_case
-    from mrta_opt.methods import solve
+    from mrta_opt.blocks.imitation.scenario import fire_case
+    from mrta_opt.methods.registry import solve
 
     for case in a.cases:
         inst = fire_case(case, a.seeds[0])

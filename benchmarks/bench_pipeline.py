@@ -2,7 +2,8 @@
 
 For each case and seed: the three stage times of the paper's Table 2 (clustering, assigning,
 algorithm), the end-to-end time, the total cost, and its gap to the best proven lower bound
-available (``mrta_opt.exact.lower_bound``, the LP relaxation with cuts, given ``--bound-time``
+available (``mrta_opt.blocks.exact.lower_bound``, the LP relaxation with cuts, given
+``--bound-time``
 seconds; it is a bound on the routing optimum, so the true gap to the optimum is no larger;
 ``none`` when it found no positive bound in the time).
 Then the issue's speed targets: case 5 end to end (< 0.5 s after warm-up), a 10-task cluster
@@ -25,14 +26,14 @@ import time
 import numpy as np
 
 from mrta_opt import paper_case, uniform
-from mrta_opt.ga.clustered import solve_route
-from mrta_opt.methods import solve
+from mrta_opt.blocks.ga.clustered import solve_route
+from mrta_opt.methods.registry import solve
 
 
 def _bound(inst, seconds):
-    if importlib.util.find_spec("mrta_opt.exact") is None:
+    if importlib.util.find_spec("mrta_opt.blocks.exact") is None:
         return None
-    from mrta_opt.exact import lower_bound
+    from mrta_opt.blocks.exact import lower_bound
 
     try:
         return lower_bound(inst, time_limit=seconds)
@@ -56,7 +57,7 @@ def main(argv: list[str] | None = None) -> None:
     solve(paper_case(1, 0), "clustered-ga", seed=0)
     print(f"warm-up (kernel load/compile, case 1): {time.perf_counter() - t:.2f} s")
     print(f"python {platform.python_version()}, n_jobs={args.n_jobs}, "
-          f"bound: mrta_opt.exact.lower_bound with {args.bound_time:g} s")
+          f"bound: mrta_opt.blocks.exact.lower_bound with {args.bound_time:g} s")
     print(f"{'case':>4} {'seed':>4} {'tasks':>5} {'robots':>6} {'clust s':>8} {'assign s':>8} "
           f"{'alg s':>7} {'total s':>7} {'cost':>9} {'bound':>9} {'gap %':>6}")
     per_case: dict[int, list[tuple[float, float, float | None]]] = {c: [] for c in cases}

@@ -29,7 +29,7 @@ from pathlib import Path
 import pandas as pd
 
 from mrta_opt import paper_case, solve
-from mrta_opt.io import read_tsplib
+from mrta_opt.core.io import read_tsplib
 
 DATA = Path(__file__).parent / "data"
 #: Published optima of the TSP layouts (integer TSPLIB metric), for scale only.

@@ -1,4 +1,4 @@
-"""Tests of mrta_opt.exact.bound: the certified lower bound on a sparse arc set.
+"""Tests of mrta_opt.blocks.exact.bound: the certified lower bound on a sparse arc set.
 
 The bound is checked against exhaustive optima (tests/_brute.py) and against the LP on the full
 arc set, written here independently with scipy's linprog (it shares no code with the module):
@@ -18,14 +18,14 @@ from _brute import routing_optimum
 from scipy.optimize import linprog
 
 from mrta_opt import Instance, uniform
-from mrta_opt.constructive import nearest_routes
-from mrta_opt.errors import InputError
-from mrta_opt.exact import bound as B
-from mrta_opt.exact import lower_bound
-from mrta_opt.exact.bound import certified_bound
-from mrta_opt.methods import solve
-from mrta_opt.solution import Solution, evaluate
-from mrta_opt.status import Status
+from mrta_opt.blocks.constructive import nearest_routes
+from mrta_opt.blocks.exact import bound as B
+from mrta_opt.blocks.exact import lower_bound
+from mrta_opt.blocks.exact.bound import certified_bound
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.solution import Solution, evaluate
+from mrta_opt.core.status import Status
+from mrta_opt.methods.registry import solve
 
 
 def dense_lp(inst: Instance, cuts: Any = ()) -> float:
@@ -235,7 +235,7 @@ def _recompute_reduced_costs(lp: Any, pi: np.ndarray) -> np.ndarray:
 
 
 def test_lower_bound_uses_the_sparse_bound(case1: Instance) -> None:
-    """``mrta_opt.exact.lower_bound`` keeps its signature and float return."""
+    """``mrta_opt.blocks.exact.lower_bound`` keeps its signature and float return."""
     lb = lower_bound(case1, time_limit=10.0, threads=1)
     assert isinstance(lb, float)
     ref = certified_bound(case1, time_limit=10.0).bound

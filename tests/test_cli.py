@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from mrta_opt.__main__ import main
+from mrta_opt.cli import main
 
 
 @pytest.fixture()
@@ -175,7 +175,7 @@ def test_writemodel_failing_inside_highs_is_an_error(tmp_path: Path, inst_file: 
     info.model_file naming a file that does not exist."""
     import highspy
 
-    from mrta_opt.exact import routing
+    from mrta_opt.blocks.exact import routing
 
     monkeypatch.setattr(highspy.Highs, "writeModel", lambda self, path: highspy.HighsStatus.kError)
     engine = ["--option", "engine=highs"] if "engine" in routing._EXTRA else []
@@ -241,7 +241,7 @@ def test_n_jobs_past_the_cores_is_clamped_and_said_once(tmp_path: Path, inst_fil
                                                         capsys) -> None:
     """--n-jobs 5 and threads=1024 on this machine: one note on stderr, and the run uses at
     most the cores there are (HiGHS no longer aborts the process)."""
-    from mrta_opt.workers import cores, n_workers
+    from mrta_opt.core.workers import cores, n_workers
 
     sol = tmp_path / "s.json"
     rc = main(["solve", str(inst_file), "--method", "assignment", "--n-jobs", str(cores() + 3),
@@ -267,7 +267,8 @@ def test_generate_past_the_machines_memory_exits_2(tmp_path: Path, capsys) -> No
 def test_a_distance_matrix_past_the_memory_is_an_input_error(monkeypatch) -> None:
     """An instance the machine holds, but not its N_t x N_t matrix: InputError with the sizes
     when a method asks for the matrix, not a MemoryError."""
-    from mrta_opt import InputError, memory, solve, uniform
+    from mrta_opt import InputError, solve, uniform
+    from mrta_opt.core import memory
 
     monkeypatch.setattr(memory, "machine_memory", lambda: 2**30)
     inst = uniform(10_000, 2, seed=0)

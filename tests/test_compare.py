@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 from mrta_opt import Result, Status
-from mrta_opt.compare import RunConfig, main, run
-from mrta_opt.methods import register
+from mrta_opt.experiments.compare import RunConfig, main, run
+from mrta_opt.methods.registry import register
 
 FAST = RunConfig(cases=(1,), seeds=(0, 1), methods=("nearest", "ortools", "milp"),
                  ortools_time_limit=0.5, milp_time_limit=20)
@@ -163,7 +163,7 @@ def test_figure_footer_and_labels_do_not_overlap() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from mrta_opt.report import _footer
+    from mrta_opt.experiments.report import _footer
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4), layout="constrained")
     for ax in axes:

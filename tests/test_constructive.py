@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from mrta_opt import Instance, evaluate, solve, uniform
-from mrta_opt.constructive import nearest_routes
-from mrta_opt.errors import InputError
+from mrta_opt.blocks.constructive import nearest_routes
+from mrta_opt.core.errors import InputError
 
 
 def test_takes_the_globally_nearest_leg_first() -> None:

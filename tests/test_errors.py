@@ -12,9 +12,9 @@ from typing import Any
 import pytest
 
 from mrta_opt import InputError, Instance, Solution, evaluate, paper_case, solve
-from mrta_opt.compare import RunConfig
-from mrta_opt.imitation.scenario import fire_case, fire_instance
-from mrta_opt.io import read_instance, read_solution, write_instance, write_solution
+from mrta_opt.blocks.imitation.scenario import fire_case, fire_instance
+from mrta_opt.core.io import read_instance, read_solution, write_instance, write_solution
+from mrta_opt.experiments.compare import RunConfig
 
 
 @pytest.fixture(scope="module")

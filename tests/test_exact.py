@@ -1,4 +1,4 @@
-"""Tests of mrta_opt.exact: the assignment model (eqs. 3-5) and the routing MILP.
+"""Tests of mrta_opt.blocks.exact: the assignment model (eqs. 3-5) and the routing MILP.
 
 The MILP is checked against an exhaustive search written here (it shares no code with the
 solver): every task-to-robot assignment, each robot's tasks in their best order found by
@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 from mrta_opt import Instance, paper_case, uniform
-from mrta_opt.errors import InfeasibleInstanceError, InputError
-from mrta_opt.exact import lower_bound, solve_assignment, solve_milp
-from mrta_opt.exact._highs import threads_for
-from mrta_opt.methods import solve
-from mrta_opt.solution import Solution, evaluate
-from mrta_opt.status import Status
+from mrta_opt.blocks.exact import lower_bound, solve_assignment, solve_milp
+from mrta_opt.blocks.exact._highs import threads_for
+from mrta_opt.core.errors import InfeasibleInstanceError, InputError
+from mrta_opt.core.solution import Solution, evaluate
+from mrta_opt.core.status import Status
+from mrta_opt.methods.registry import solve
 
 # ---------------------------------------------------------------------------------------------
 # the independent brute force

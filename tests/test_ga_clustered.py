@@ -1,4 +1,4 @@
-"""Tests of mrta_opt.ga.clustered: the per-cluster route GA."""
+"""Tests of mrta_opt.blocks.ga.clustered: the per-cluster route GA."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 from _brute import held_karp_path
 
 from mrta_opt import InputError
-from mrta_opt.ga.clustered import GAParams, _survivors, local_distances, solve_route
-from mrta_opt.ga.termination import MaxIterations, NoImprovement
+from mrta_opt.blocks.ga.clustered import GAParams, _survivors, local_distances, solve_route
+from mrta_opt.blocks.ga.termination import MaxIterations, NoImprovement
 
 
 def _cluster(seed, m=10):
@@ -75,7 +75,7 @@ def test_no_improvement_stops_exactly():
 
 def test_batched_generations_equal_one_by_one():
     """Running generations in one compiled call or one per check gives the same run."""
-    from mrta_opt.ga.termination import StopState
+    from mrta_opt.blocks.ga.termination import StopState
 
     class OneByOne:
         def __call__(self, state: StopState) -> bool:

@@ -1,4 +1,4 @@
-"""Tests of mrta_opt.ga.nonclustered: the two-part chromosome GA and the speedup experiment."""
+"""Tests of mrta_opt.methods.ga: the two-part chromosome GA and the speedup experiment."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mrta_opt import InputError, evaluate, paper_case, uniform
-from mrta_opt.ga.nonclustered import (
+from mrta_opt.core.solution import Solution
+from mrta_opt.methods.ga import (
     ca_crossover,
     ca_mutation,
     decode,
@@ -20,8 +21,7 @@ from mrta_opt.ga.nonclustered import (
     speedup_experiment,
     total_cost,
 )
-from mrta_opt.methods import solve
-from mrta_opt.solution import Solution
+from mrta_opt.methods.registry import solve
 
 
 @st.composite

@@ -1,4 +1,4 @@
-"""Tests of mrta_opt.ga.operators: every operator keeps a permutation; worked examples."""
+"""Tests of mrta_opt.blocks.ga.operators: every operator keeps a permutation; worked examples."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mrta_opt.ga import operators as op
+from mrta_opt.blocks.ga import operators as op
 
 perm_size = st.integers(1, 30)
 seeds = st.integers(0, 2**32 - 1)
@@ -99,7 +99,7 @@ def test_tournament_prefers_fitter():
 
 def test_route_cost_open_and_closed():
     """route_cost follows start -> tasks, and adds the way home when closed."""
-    from mrta_opt.ga.clustered import local_distances
+    from mrta_opt.blocks.ga.clustered import local_distances
 
     d = local_distances([0.0, 0.0], [[3.0, 4.0], [3.0, 0.0]])
     assert op.route_cost(np.array([1, 0]), d, False) == pytest.approx(3.0 + 4.0)

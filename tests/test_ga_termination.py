@@ -1,4 +1,4 @@
-"""Tests of mrta_opt.ga.termination: stopping criteria and the calibrate-ga command."""
+"""Tests of mrta_opt.blocks.ga.termination: stopping criteria and the calibrate-ga command."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 import pytest
 
 from mrta_opt import InputError
-from mrta_opt.ga.termination import (
+from mrta_opt.blocks.ga.termination import (
     MaxIterations,
     MaxRuntime,
     MultipleCriteria,
@@ -18,9 +18,9 @@ from mrta_opt.ga.termination import (
     default_rule,
     fired,
     load_rule,
-    main,
     safe_steps,
 )
+from mrta_opt.experiments.calibrate_ga import main
 
 
 def _state(it=0, best=10.0, elapsed=0.0, since=0, n=10):
@@ -104,7 +104,7 @@ def test_calibrate_command_rejects_bad_counts(tmp_path, capsys):
 
 def test_calibrate_unknown_argument_is_one_line_exit_2(tmp_path, capsys) -> None:
     """An unknown flag to calibrate-ga: exit 2 and one stderr line naming it, nothing written."""
-    from mrta_opt.__main__ import main as cli
+    from mrta_opt.cli import main as cli
 
     out = tmp_path / "rule.json"
     assert cli(["calibrate-ga", "--bogus", "-o", str(out)]) == 2
@@ -116,7 +116,7 @@ def test_calibrate_checks_its_output_before_calibrating(tmp_path, capsys) -> Non
     """-o naming a folder: exit 2 at once with one line, before minutes of calibration."""
     import time
 
-    from mrta_opt.__main__ import main as cli
+    from mrta_opt.cli import main as cli
 
     t0 = time.perf_counter()
     assert cli(["calibrate-ga", "--seeds", "50", "--max-iterations", "5000",

@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mrta_opt import InputError, Instance, evaluate
-from mrta_opt.imitation.dispatch import plan, plan_partitioned
-from mrta_opt.imitation.expert import THETA_STAR
-from mrta_opt.imitation.scenario import fire_instance
+from mrta_opt.blocks.imitation.dispatch import plan, plan_partitioned
+from mrta_opt.blocks.imitation.expert import THETA_STAR
+from mrta_opt.blocks.imitation.scenario import fire_instance
 
 THETA = np.asarray(THETA_STAR)
 

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from mrta_opt import Solution
-from mrta_opt.imitation.evaluation import (
+from mrta_opt.blocks.imitation.expert import THETA_STAR, make_demonstrations
+from mrta_opt.blocks.imitation.scenario import fire_instance
+from mrta_opt.experiments.fire import (
     NEAREST_WEIGHTS,
     cosine,
     evaluate_cases,
@@ -15,8 +17,6 @@ from mrta_opt.imitation.evaluation import (
     table5,
     teacher_forced,
 )
-from mrta_opt.imitation.expert import THETA_STAR, make_demonstrations
-from mrta_opt.imitation.scenario import fire_instance
 
 
 def test_teacher_forced_oracle_and_baseline() -> None:

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mrta_opt import InputError
-from mrta_opt.imitation.dispatch import plan
-from mrta_opt.imitation.expert import THETA_STAR, Expert, demonstrate, make_demonstrations
-from mrta_opt.imitation.scenario import fire_instance
+from mrta_opt.blocks.imitation.dispatch import plan
+from mrta_opt.blocks.imitation.expert import THETA_STAR, Expert, demonstrate, make_demonstrations
+from mrta_opt.blocks.imitation.scenario import fire_instance
 
 
 def test_noise_free_expert_is_the_dispatcher_with_theta_star() -> None:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mrta_opt import InputError
-from mrta_opt.imitation.features import FEATURE_NAMES, FeatureMap, check_weights, score
-from mrta_opt.imitation.scenario import fire_instance
+from mrta_opt.blocks.imitation.features import FEATURE_NAMES, FeatureMap, check_weights, score
+from mrta_opt.blocks.imitation.scenario import fire_instance
 
 
 def test_features_are_scaled_and_padding_is_zero() -> None:

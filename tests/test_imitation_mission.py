@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mrta_opt import Instance, Solution
-from mrta_opt.imitation.dispatch import plan
-from mrta_opt.imitation.mission import arrival_times, mission_metrics
-from mrta_opt.imitation.scenario import fire_instance
+from mrta_opt.blocks.imitation.dispatch import plan
+from mrta_opt.blocks.imitation.mission import arrival_times, mission_metrics
+from mrta_opt.blocks.imitation.scenario import fire_instance
 
 
 def test_hand_checked_mission() -> None:

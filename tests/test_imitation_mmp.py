@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mrta_opt import InputError, evaluate
-from mrta_opt.imitation.expert import THETA_STAR, make_demonstrations
-from mrta_opt.imitation.mmp import MaxMarginPlanner, pack, subgradient
-from mrta_opt.imitation.scenario import fire_instance
+from mrta_opt.blocks.imitation.expert import THETA_STAR, make_demonstrations
+from mrta_opt.blocks.imitation.mmp import MaxMarginPlanner, pack, subgradient
+from mrta_opt.blocks.imitation.scenario import fire_instance
 
 THETA = np.asarray(THETA_STAR)
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mrta_opt import InputError, uniform
-from mrta_opt.imitation.scenario import FireModel, fire_attributes, fire_case, fire_instance
-from mrta_opt.io import instance_from_dict, instance_to_dict, read_instance, write_instance
+from mrta_opt.blocks.imitation.scenario import FireModel, fire_attributes, fire_case, fire_instance
+from mrta_opt.core.io import instance_from_dict, instance_to_dict, read_instance, write_instance
 
 
 def test_attributes_in_their_ranges_and_no_cap_by_default() -> None:

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from mrta_opt import InputError
-from mrta_opt.__main__ import main as cli
-from mrta_opt.imitation.features import FEATURE_NAMES
-from mrta_opt.imitation.train import main
-from mrta_opt.imitation.weights import load_weights
+from mrta_opt.blocks.imitation.features import FEATURE_NAMES
+from mrta_opt.blocks.imitation.weights import load_weights
+from mrta_opt.cli import main as cli
+from mrta_opt.experiments.train_mmp import main
 
 
 def test_train_writes_a_complete_file(tmp_path) -> None:

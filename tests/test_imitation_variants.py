@@ -1,4 +1,4 @@
-"""The registered methods mmp and clustered-mmp, through mrta_opt.methods.solve."""
+"""The registered methods mmp and clustered-mmp, through mrta_opt.solve."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from mrta_opt import InputError, solve, uniform
-from mrta_opt.imitation.expert import THETA_STAR
-from mrta_opt.imitation.scenario import fire_instance
-from mrta_opt.imitation.weights import DEFAULT_WEIGHTS_PATH
+from mrta_opt.blocks.imitation.expert import THETA_STAR
+from mrta_opt.blocks.imitation.scenario import fire_instance
+from mrta_opt.blocks.imitation.weights import DEFAULT_WEIGHTS_PATH
 
 INSTANCES = [
     fire_instance(20, 4, seed=0),
@@ -103,8 +103,8 @@ def test_bad_options_and_non_fire_instances() -> None:
 @pytest.mark.parametrize("method", ["mmp", "clustered-mmp"])
 def test_command_line_solve_and_evaluate(tmp_path, method) -> None:
     """`python -m mrta_opt solve fire.json --method M` writes a solution that evaluate accepts."""
-    from mrta_opt.__main__ import main as cli
-    from mrta_opt.io import write_instance
+    from mrta_opt.cli import main as cli
+    from mrta_opt.core.io import write_instance
 
     inst_path, sol_path = tmp_path / "fire.json", tmp_path / "sol.json"
     write_instance(fire_instance(30, 4, seed=2), inst_path)

@@ -1,4 +1,4 @@
-"""Tests of the compiled local search (mrta_opt.localsearch) and method clustered-ls."""
+"""Tests of the compiled local search (mrta_opt.blocks.localsearch) and method clustered-ls."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from mrta_opt import Instance, paper_case, uniform
-from mrta_opt.constructive import nearest_routes
-from mrta_opt.errors import InputError
-from mrta_opt.localsearch import MOVES, LSParams, improve_routes
-from mrta_opt.methods import solve
-from mrta_opt.solution import Solution, evaluate
+from mrta_opt.blocks.constructive import nearest_routes
+from mrta_opt.blocks.localsearch import MOVES, LSParams, improve_routes
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.solution import Solution, evaluate
+from mrta_opt.methods.registry import solve
 
 #: Share of the tiny instances on which clustered-ls must hit the brute-force optimum. All 60
 #: (from nearest) and 39 of 39 (from the clustered GA) did when this was written; before the

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mrta_opt import InfeasibleInstanceError, InputError, Instance
-from mrta_opt.instance import default_cap
+from mrta_opt.core.instance import default_cap
 
 
 def test_distances_are_euclidean_float64(line: Instance) -> None:

@@ -1,10 +1,10 @@
 """Ctrl-C and SIGTERM: every method stops within about a second with its best solution so far.
 
-The in-process tests ask for the stop with :func:`mrta_opt.interrupt.request` from a timer
+The in-process tests ask for the stop with :func:`mrta_opt.core.interrupt.request` from a timer
 thread. The subprocess tests send a real SIGINT (or SIGTERM) to ``python -m mrta_opt solve``
 and ``python -m mrta_opt.compare`` once their handler is installed. They read that moment
 from ``/proc``: Python does not catch SIGTERM by default, so the SIGTERM bit of SigCgt says
-that :func:`mrta_opt.interrupt.handling` is in force.
+that :func:`mrta_opt.core.interrupt.handling` is in force.
 """
 
 from __future__ import annotations
@@ -20,9 +20,10 @@ from pathlib import Path
 
 import pytest
 
-from mrta_opt import Instance, Status, evaluate, interrupt, solve, uniform
-from mrta_opt.exact import routing
-from mrta_opt.io import read_solution, write_instance
+from mrta_opt import Instance, Status, evaluate, solve, uniform
+from mrta_opt.blocks.exact import routing
+from mrta_opt.core import interrupt
+from mrta_opt.core.io import read_solution, write_instance
 
 #: Seconds a method may take to return once a stop is requested. The issue asks for about a
 #: second; the margin absorbs a busy shared machine.
@@ -187,7 +188,7 @@ def big_file(tmp_path_factory: pytest.TempPathFactory, big: Instance) -> Path:
 
 
 def _scip_available() -> bool:
-    from mrta_opt.exact import scip
+    from mrta_opt.blocks.exact import scip
 
     return scip.available()
 
@@ -316,7 +317,7 @@ def test_the_scip_engine_stops_on_a_request_too() -> None:
     """milp's scip engine (where installed) polls the same flag: on case 3 (100 tasks) a stop
     1 s in ends the run within the bound with a checked, feasible solution."""
     from mrta_opt import paper_case
-    from mrta_opt.exact import scip
+    from mrta_opt.blocks.exact import scip
 
     if not scip.available():
         pytest.skip("PySCIPOpt is not installed")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from mrta_opt import InputError, Result, Solution, Status, paper_case
-from mrta_opt.io import (
+from mrta_opt.core.io import (
     atomic_write_text,
     check_output_path,
     instance_from_dict,

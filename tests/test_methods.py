@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from mrta_opt import CheckFailedError, InputError, Instance, Result, Solution, Status, solve
-from mrta_opt.methods import available_methods, register
+from mrta_opt.methods.registry import available_methods, register
 
 
 def test_nearest_is_registered_and_checked(case1: Instance) -> None:
@@ -106,7 +106,7 @@ def test_every_seed_solve_accepts_works_in_every_method(tiny: Instance, method: 
     """A seed past scikit-learn's (2**32) or HiGHS' (2**31) range is folded into it: every
     method gives a checked solution."""
     if method in ("mmp", "clustered-mmp"):
-        from mrta_opt.imitation.scenario import fire_instance
+        from mrta_opt.blocks.imitation.scenario import fire_instance
 
         tiny = fire_instance(8, 2, 0)  # the dispatchers need the fire attributes
     res = solve(tiny, method, seed=seed, **QUICK.get(method, {}))
@@ -115,7 +115,7 @@ def test_every_seed_solve_accepts_works_in_every_method(tiny: Instance, method: 
 
 def test_native_seed_keeps_small_seeds_and_mixes_large_ones() -> None:
     """Seeds in range pass unchanged (old results stay); larger ones do not wrap to small ones."""
-    from mrta_opt.seeds import SKLEARN_SEED_LIMIT, native_seed
+    from mrta_opt.core.seeds import SKLEARN_SEED_LIMIT, native_seed
 
     assert native_seed(12345, SKLEARN_SEED_LIMIT) == 12345
     folded = {native_seed(SKLEARN_SEED_LIMIT + k, SKLEARN_SEED_LIMIT) for k in range(50)}

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from mrta_opt.compare import RunConfig, run
+from mrta_opt.experiments.compare import RunConfig, run
 
 NOTEBOOK = Path(__file__).resolve().parent.parent / "notebooks" / "reproduce.ipynb"
 

@@ -1,4 +1,4 @@
-"""Tests of mrta_opt.pipeline: decompose and the clustered-ga method."""
+"""Tests of mrta_opt.methods.clustered_ga: decompose and the clustered-ga method."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import pytest
 from _brute import routing_optimum
 
 from mrta_opt import InputError, Instance, evaluate, paper_case, uniform
-from mrta_opt.ga.termination import MaxIterations
-from mrta_opt.methods import solve
-from mrta_opt.pipeline import decompose, solve_clustered_ga
+from mrta_opt.blocks.ga.termination import MaxIterations
+from mrta_opt.methods.clustered_ga import decompose, solve_clustered_ga
+from mrta_opt.methods.registry import solve
 
 
 def test_decompose_covers_every_task_once(case1):
@@ -31,7 +31,7 @@ def test_decompose_assignment_is_optimal(case1):
     """The robot-to-cluster matching minimises the summed nearest-task distances (scipy)."""
     from scipy.optimize import linear_sum_assignment
 
-    from mrta_opt.assign import robot_cluster_costs
+    from mrta_opt.blocks.assign import robot_cluster_costs
 
     d = decompose(case1, seed=0)
     c = robot_cluster_costs(case1.robots, case1.tasks, d.labels, case1.n_robots)

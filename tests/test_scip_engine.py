@@ -14,11 +14,11 @@ import pytest
 from test_exact import _make, _tiny_cases, brute_force_optimum
 
 from mrta_opt import Instance, uniform
-from mrta_opt.errors import InputError
-from mrta_opt.exact import scip as scip_engine
-from mrta_opt.methods import solve
-from mrta_opt.solution import Solution, evaluate
-from mrta_opt.status import Status
+from mrta_opt.blocks.exact import scip as scip_engine
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.solution import Solution, evaluate
+from mrta_opt.core.status import Status
+from mrta_opt.methods.registry import solve
 
 pytestmark = pytest.mark.skipif(not scip_engine.available(), reason="PySCIPOpt not installed")
 
@@ -128,7 +128,7 @@ def test_exported_model_holds_every_tree_cut(tmp_path: Path, closed: bool) -> No
     has the proven optimum as its optimum."""
     import highspy
 
-    from mrta_opt.exact._highs import threads_for
+    from mrta_opt.blocks.exact._highs import threads_for
 
     inst = uniform(12, 3, seed=7, return_to_start=closed)
     path = tmp_path / "model.mps"

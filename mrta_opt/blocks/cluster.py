@@ -1,0 +1,263 @@
+"""Partition tasks into one cluster per robot: k-means (eq. 6), capacity-aware when L_t binds.
+
+Plain k-means (scikit-learn's :class:`~sklearn.cluster.KMeans`, seeded, explicit ``n_init``) gives
+the paper's partition. Its clusters can be larger than the cap ``L_t`` of eq. 5, and then no
+one-cluster-per-robot plan is feasible, so a repair step re-assigns points to the k-means centres
+by an exact min-cost flow (OR-Tools ``SimpleMinCostFlow``): every point goes to one cluster, no
+cluster takes more than ``cap`` points, and the total squared distance to the centres is minimal.
+The centres are then recomputed and the flow solved again until the labels stop changing (a
+size-constrained k-means in the manner of Bradley, Bennett and Demiriz, 2000).
+
+Two degenerate inputs are handled on purpose rather than through scikit-learn's
+``ConvergenceWarning`` (docs/RELIABILITY.md section 3):
+
+* duplicate points are merged first and clustered with their multiplicity as a sample weight
+  (the same objective), so k-means never sees fewer distinct points than it has clusters;
+* when there are at most ``k`` distinct points (more robots than tasks, say), each distinct point
+  is its own cluster and the remaining clusters are empty.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mrta_opt.core.errors import InputError
+
+__all__ = ["cluster_sizes", "partition"]
+
+#: Integer scale of the flow costs: squared distances are mapped to ``[0, _COST_SCALE]``.
+_COST_SCALE = 1_000_000_000
+#: Up to this many (point, centre) arcs the flow uses them all; beyond, each point's nearest few.
+_FULL_ARCS = 2_000_000
+_NEAREST = 32
+
+
+def _check_int(value: object, name: str, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+        raise InputError(name, f"is {value!r}; expected a whole number >= {low}")
+    return int(value)
+
+
+def cluster_sizes(labels: NDArray[np.int64], k: int) -> NDArray[np.int64]:
+    """How many points each of the ``k`` clusters holds (zeros for empty clusters)."""
+    return np.bincount(labels, minlength=k).astype(np.int64)
+
+
+def partition(
+    points: ArrayLike,
+    k: int,
+    *,
+    cap: int | None = None,
+    seed: int = 0,
+    n_init: int = 10,
+    max_repair_iter: int = 5,
+) -> NDArray[np.int64]:
+    """Label each point with one of ``k`` clusters, no cluster holding more than ``cap`` points.
+
+    Parameters
+    ----------
+    points
+        Coordinates, shape ``(n, 2)``, finite.
+    k
+        Number of clusters (the number of robots), ``>= 1``. ``k > n`` is allowed: some clusters
+        are then empty.
+    cap
+        The most points a cluster may hold (``L_t``), or ``None`` for no cap. ``k * cap >= n`` is
+        required.
+    seed
+        ``random_state`` of k-means (a seed of ``2**32`` or more is folded into its range by
+        :func:`mrta_opt.core.seeds.native_seed`).
+    n_init
+        Number of k-means restarts; the best inertia wins.
+    max_repair_iter
+        Most rounds of (min-cost-flow assignment, centre update) when the cap binds.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``int64`` labels in ``[0, k)``, shape ``(n,)``. Empty clusters are allowed.
+
+    Raises
+    ------
+    InputError
+        On a malformed ``points``, ``k``, ``cap``, ``seed`` or ``n_init``, or when
+        ``k * cap < n`` (no partition exists).
+
+    Examples
+    --------
+    >>> pts = [[0, 0], [0, 1], [10, 0], [10, 1]]
+    >>> labels = partition(pts, 2, seed=0)
+    >>> bool(labels[0] == labels[1] and labels[2] == labels[3] and labels[0] != labels[2])
+    True
+    """
+    from mrta_opt.core.instance import as_points
+
+    pts = as_points(points, "points")
+    k = _check_int(k, "k", 1)
+    seed = _check_int(seed, "seed", 0)
+    n_init = _check_int(n_init, "n_init", 1)
+    max_repair_iter = _check_int(max_repair_iter, "max_repair_iter", 1)
+    n = len(pts)
+    if cap is not None:
+        cap = _check_int(cap, "cap", 1)
+        if k * cap < n:
+            raise InputError("cap", f"is {cap}: {k} clusters x {cap} = {k * cap} < {n} points")
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    if cap is not None and cap >= n:
+        cap = None  # cannot bind
+
+    # duplicates become one weighted point: the same k-means objective, and no fewer distinct
+    # points than clusters behind scikit-learn's back
+    uniq, inverse, counts = np.unique(pts, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    m = len(uniq)
+    if m <= k:
+        # every distinct point is its own cluster; spare centres repeat the most crowded points so
+        # the repair below can split a point whose copies exceed the cap
+        order = np.argsort(-counts, kind="stable")
+        spare = order[np.arange(k - m) % m]
+        centres = np.vstack([uniq, uniq[spare]])
+        ulabels = np.arange(m, dtype=np.int64)
+    else:
+        centres, ulabels = _kmeans(uniq, counts, k, seed, n_init)
+
+    sizes = np.bincount(ulabels, weights=counts, minlength=k)
+    if cap is None or sizes.max() <= cap:
+        return ulabels[inverse].astype(np.int64)
+    return _repair(pts, uniq, inverse, counts, centres, cap, max_repair_iter, recentre=m > k)
+
+
+def _kmeans(
+    uniq: NDArray[np.float64], counts: NDArray[np.int64], k: int, seed: int, n_init: int
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    from sklearn.cluster import KMeans
+    from sklearn.exceptions import ConvergenceWarning
+    from threadpoolctl import threadpool_limits
+
+    from mrta_opt.core.seeds import SKLEARN_SEED_LIMIT, native_seed
+
+    km = KMeans(n_clusters=k, n_init=n_init, random_state=native_seed(seed, SKLEARN_SEED_LIMIT))
+    # small problems on one OpenMP thread: on a busy 2-core machine the threads' barriers cost
+    # 60-150 ms per fit against 15-30 ms single-threaded (Table 1 sizes, measured)
+    threads = 1 if len(uniq) * k <= _FULL_ARCS else None
+    with warnings.catch_warnings(), threadpool_limits(limits=threads, user_api="openmp"):
+        # with at least k distinct points k-means++ starts from k distinct centres; should Lloyd's
+        # iterations still empty a cluster, an empty cluster is a valid answer here (a robot
+        # without tasks), so that warning carries no information for us
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        km.fit(uniq, sample_weight=counts.astype(np.float64))
+    return np.asarray(km.cluster_centers_, dtype=np.float64), km.labels_.astype(np.int64)
+
+
+def _repair(
+    pts: NDArray[np.float64],
+    uniq: NDArray[np.float64],
+    inverse: NDArray[np.int64],
+    counts: NDArray[np.int64],
+    centres: NDArray[np.float64],
+    cap: int,
+    max_iter: int,
+    *,
+    recentre: bool,
+) -> NDArray[np.int64]:
+    labels = _capacitated_assign(uniq, inverse, counts, centres, cap)
+    k = len(centres)
+    for _ in range(max_iter - 1):
+        if not recentre:
+            break
+        sums = np.zeros((k, 2))
+        np.add.at(sums, labels, pts)
+        sizes = np.bincount(labels, minlength=k)
+        new_centres = centres.copy()
+        full = sizes > 0
+        new_centres[full] = sums[full] / sizes[full, None]
+        new_labels = _capacitated_assign(uniq, inverse, counts, new_centres, cap)
+        centres = new_centres
+        if np.array_equal(new_labels, labels):
+            break
+        labels = new_labels
+    return labels
+
+
+def _capacitated_assign(
+    uniq: NDArray[np.float64],
+    inverse: NDArray[np.int64],
+    counts: NDArray[np.int64],
+    centres: NDArray[np.float64],
+    cap: int,
+) -> NDArray[np.int64]:
+    """Exact transportation problem: distinct points (supply = multiplicity) to centres (<= cap).
+
+    Node layout: distinct points ``0..m-1``, centres ``m..m+k-1``, one sink ``m+k``. Exact over
+    all arcs up to ``_FULL_ARCS`` of them; beyond, over each point's ``_NEAREST`` nearest centres
+    (more if that arc set is infeasible).
+    """
+    m, k = len(uniq), len(centres)
+    d2 = ((uniq[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2)
+    top = float(d2.max())
+    scale = _COST_SCALE / top if top > 0 else 0.0
+    # a total of at most n * _COST_SCALE: far from int64 overflow for any n we can hold in memory
+    if int(counts.sum()) * _COST_SCALE >= 2**62:
+        raise InputError("points", f"has {int(counts.sum())} points; too many for the cap repair")
+    r = k if m * k <= _FULL_ARCS else min(k, _NEAREST)
+    while True:
+        if r == k:
+            cols = np.broadcast_to(np.arange(k, dtype=np.int64), (m, k))
+        else:
+            # only each point's r nearest centres: exact on that arc set, and a capped cluster
+            # never pushes a point past its r-th nearest centre in practice (checked: status)
+            cols = np.sort(np.argpartition(d2, r - 1, axis=1)[:, :r], axis=1).astype(np.int64)
+        labels = _solve_flow(d2, cols, counts, inverse, scale, cap)
+        if labels is not None or r == k:
+            break
+        r = min(k, 4 * r)
+    if labels is None:
+        raise RuntimeError("min-cost-flow cap repair found no feasible assignment")
+    return labels
+
+
+def _solve_flow(
+    d2: NDArray[np.float64],
+    cols: NDArray[np.int64],
+    counts: NDArray[np.int64],
+    inverse: NDArray[np.int64],
+    scale: float,
+    cap: int,
+) -> NDArray[np.int64] | None:
+    from ortools.graph.python import min_cost_flow
+
+    m, k = d2.shape
+    r = cols.shape[1]
+    rows = np.repeat(np.arange(m, dtype=np.int64), r)
+    flat = cols.reshape(-1)
+    cost = np.rint(d2[rows, flat] * scale).astype(np.int64)
+    flow = min_cost_flow.SimpleMinCostFlow()
+    flow.add_arcs_with_capacity_and_unit_cost(rows, m + flat, np.repeat(counts, r), cost)
+    sink = m + k
+    flow.add_arcs_with_capacity_and_unit_cost(
+        np.arange(m, m + k, dtype=np.int64),
+        np.full(k, sink, dtype=np.int64),
+        np.full(k, cap, dtype=np.int64),
+        np.zeros(k, dtype=np.int64),
+    )
+    total = int(counts.sum())
+    supplies = np.concatenate([counts.astype(np.int64), np.zeros(k, np.int64), [-total]])
+    flow.set_nodes_supplies(np.arange(m + k + 1, dtype=np.int64), supplies)
+    status = flow.solve()
+    if status == flow.INFEASIBLE and r < k:
+        return None
+    if status != flow.OPTIMAL:
+        raise RuntimeError(f"min-cost-flow cap repair ended with status {status}")
+    xs = flow.flows(np.arange(m * r, dtype=np.int64)).reshape(m, r)
+    x = np.zeros((m, k), dtype=np.int64)
+    np.put_along_axis(x, cols, xs, axis=1)
+    # hand out each distinct point's copies to its clusters in a fixed order: the points sorted
+    # by distinct index get, run by run, the cluster labels repeated by their flows
+    labels = np.empty(len(inverse), dtype=np.int64)
+    order = np.argsort(inverse, kind="stable")
+    labels[order] = np.repeat(np.tile(np.arange(k, dtype=np.int64), m), x.reshape(-1))
+    return labels

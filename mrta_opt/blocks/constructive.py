@@ -1,0 +1,64 @@
+"""A simple constructive heuristic: greedy nearest-neighbour extension, cap respected."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.result import Result
+from mrta_opt.core.solution import Solution
+from mrta_opt.core.status import Status
+
+__all__ = ["nearest_routes", "solve_nearest"]
+
+
+def nearest_routes(instance: Instance) -> list[list[int]]:
+    """Repeatedly extend the route of the robot whose current end is nearest to an open task.
+
+    Each step takes the globally shortest (robot end, open task) leg among robots still under
+    the cap. Only the chosen robot's row and the rows whose nearest task was just taken are
+    recomputed, so a step costs about ``O(N_t)`` rather than ``O(N_a N_t)``.
+    """
+    n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
+    dist = np.array(instance.robot_task, dtype=np.float64)  # distance from each robot's end
+    tt = instance.task_task
+    is_open = np.ones(n_t, dtype=bool)
+    count = np.zeros(n_a, dtype=np.int64)
+    best = dist.argmin(axis=1) if n_t else np.zeros(n_a, dtype=np.int64)
+    best_d = dist[np.arange(n_a), best] if n_t else np.full(n_a, np.inf)
+    routes: list[list[int]] = [[] for _ in range(n_a)]
+    for _ in range(n_t):
+        i = int(best_d.argmin())
+        j = int(best[i])
+        routes[i].append(j)
+        count[i] += 1
+        is_open[j] = False
+        dist[:, j] = np.inf
+        dist[i] = np.where(is_open, tt[j], np.inf) if count[i] < cap else np.inf
+        stale = np.flatnonzero(best == j)
+        stale = np.union1d(stale, [i])
+        best[stale] = dist[stale].argmin(axis=1)
+        best_d[stale] = dist[stale, best[stale]]
+    return routes
+
+
+def solve_nearest(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
+                  n_jobs: int = 1, warm_start: Solution | None = None, **options: Any) -> Result:
+    """Method ``nearest``: :func:`nearest_routes`; deterministic, so ``seed`` is unused.
+
+    Raises
+    ------
+    InputError
+        On any option: the method has none, and a misspelt one must not pass unnoticed.
+    """
+    if options:
+        raise InputError("option", f"{sorted(options)} not understood by method nearest; "
+                                   "it takes no options")
+    t0 = time.perf_counter()
+    routes = nearest_routes(instance)
+    return Result("nearest", Status.FEASIBLE, Solution(routes),
+                  runtime_s=time.perf_counter() - t0, seed=seed)

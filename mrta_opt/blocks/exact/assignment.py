@@ -1,0 +1,165 @@
+"""Method ``assignment``: the paper's equations 3-5 exactly as written, in cvxpy, solved by HiGHS.
+
+    minimise   sum_ij c_ij x_ij          (eq. 3; c_ij = distance from robot i's start to task j)
+    subject to sum_i x_ij = 1  for all j (eq. 4; every task done once)
+               sum_j x_ij <= L_t for all i (eq. 5; the cap)
+               x_ij in {0, 1}
+
+What it is not: it ignores the order of visits, so its objective is neither the total path
+length nor a bound on it (a robot's path to its tasks is not the sum of its star distances).
+``lower_bound`` is therefore ``None``; the objective is in ``info["assignment_objective"]``.
+So that the Solution has a path cost, each robot's tasks are ordered by nearest neighbour from
+its start (always the closest unvisited task of its own set next); ``evaluate()`` prices that.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import warnings
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mrta_opt.blocks.exact._highs import no_banner, parse_options, threads_for, unit_scale
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.result import Result
+from mrta_opt.core.seeds import HIGHS_SEED_LIMIT, native_seed
+from mrta_opt.core.solution import Solution
+from mrta_opt.core.status import Status, from_highs
+
+__all__ = ["nearest_neighbour_order", "solve_assignment"]
+
+
+def nearest_neighbour_order(instance: Instance, robot: int, tasks: NDArray[np.int64]) -> list[int]:
+    """Order ``tasks`` for ``robot``: from its start, always the nearest task not yet visited."""
+    left = [int(t) for t in tasks]
+    order: list[int] = []
+    d = instance.robot_task[robot]
+    while left:
+        k = min(range(len(left)), key=lambda a: (d[left[a]], left[a]))
+        t = left.pop(k)
+        order.append(t)
+        d = instance.task_task[t]
+    return order
+
+
+def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
+                     n_jobs: int = 1, warm_start: Solution | None = None,
+                     **options: Any) -> Result:
+    """Method ``assignment``: eqs. 3-5 (the star-distance assignment), routes by nearest neighbour.
+
+    Parameters
+    ----------
+    instance
+        The problem (``return_to_start`` only changes how evaluate() prices the routes).
+    seed
+        HiGHS ``random_seed``.
+    time_limit
+        Seconds for HiGHS, or ``None``.
+    n_jobs
+        Default for ``threads``.
+    warm_start
+        Not taken (:func:`mrta_opt.solve` refuses one for this method): the model is
+        an LP with an integral optimum (the constraint matrix is totally unimodular), so HiGHS
+        needs no incumbent. The parameter keeps the common method signature.
+    **options
+        ``mip_rel_gap``, ``threads``, ``mip_max_nodes``, ``write_model`` (``.mps``/``.lp``, written
+        by HiGHS itself during the solve through its ``write_model_to_file`` option).
+
+    Returns
+    -------
+    Result
+        ``lower_bound=None`` always (the assignment objective bounds nothing about paths);
+        ``info`` has ``assignment_objective``, ``gap`` (HiGHS' MIP gap of eqs. 3-5), ``nodes``,
+        ``mip_rel_gap`` and ``ordering``.
+    """
+    import cvxpy as cp
+
+    t0 = time.perf_counter()
+    opts = parse_options(options, n_jobs, {})
+    n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
+    if n_t == 0:  # cvxpy cannot build a zero-size variable; the empty allocation is optimal
+        return Result("assignment", Status.OPTIMAL, Solution([[] for _ in range(n_a)]),
+                      runtime_s=time.perf_counter() - t0,
+                      info={"model": "assignment (eqs. 3-5)", "assignment_objective": 0.0,
+                            "gap": 0.0, "nodes": 0, "mip_rel_gap": opts.mip_rel_gap})
+    c = np.asarray(instance.robot_task)
+    scale = unit_scale(instance)  # exact power of two: HiGHS' absolute tolerances stay meaningful
+    x = cp.Variable((n_a, n_t), boolean=True)
+    constraints = [cp.sum(x, axis=0) == 1]
+    if instance.max_tasks_per_robot is not None:
+        constraints.append(cp.sum(x, axis=1) <= cap)
+    prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(c * scale, x))), constraints)
+    highs_options: dict[str, Any] = {"mip_rel_gap": opts.mip_rel_gap,
+                                     "random_seed": native_seed(seed, HIGHS_SEED_LIMIT),
+                                     "threads": threads_for(opts.threads)}
+    if time_limit is not None:
+        highs_options["time_limit"] = float(time_limit)
+    if opts.mip_max_nodes is not None:
+        highs_options["mip_max_nodes"] = opts.mip_max_nodes
+    if opts.write_model is not None:
+        highs_options["write_model_file"] = opts.write_model
+        highs_options["write_model_to_file"] = True
+    t1 = time.perf_counter()
+    solver_error = None
+    try:
+        with no_banner(), warnings.catch_warnings(record=True) as caught:
+            # cvxpy warns "Solution may be inaccurate" on a time limit without an incumbent;
+            # the status below says what happened, and the warning goes into info instead
+            warnings.simplefilter("always")
+            prob.solve(solver=cp.HIGHS, **highs_options)
+    except (cp.error.SolverError, ValueError) as e:
+        # cvxpy raises on HiGHS statuses it does not map (UNKNOWN, model errors): no solution
+        solver_error = f"{type(e).__name__}: {e}"
+    solve_s = time.perf_counter() - t1
+    # cvxpy's HiGHS interface puts the HighsInfo object here (typed as a dict in cvxpy)
+    stats: Any = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
+    # cvxpy reports "user_limit" with an all-zero x when no incumbent exists: trust HiGHS's own
+    # primal solution status, then check the vector ourselves (docs/RELIABILITY.md section 1)
+    valid = (solver_error is None and stats is not None
+             and int(getattr(stats, "primal_solution_status", 0)) == 2)
+    text = {"optimal": "Optimal", "infeasible": "Infeasible"}.get(str(prob.status),
+                                                                  str(prob.status))
+    model_status = from_highs(text, valid)
+    # the file's cost is the routing cost of these routes, which eqs. 3-5 do not optimise: the
+    # solution is only feasible for the routing problem, whatever the assignment model's status
+    status = Status.FEASIBLE if model_status is Status.OPTIMAL else model_status
+    solution = None
+    objective = None
+    if status.has_solution and x.value is not None:
+        xv = np.asarray(x.value, dtype=np.float64)
+        xi = np.round(xv)
+        ok = (np.abs(xv - xi).max(initial=0.0) <= 1e-6 and np.all(xi.sum(axis=0) == 1)
+              and np.all(xi.sum(axis=1) <= cap) and np.all((xi == 0) | (xi == 1)))
+        if ok:
+            routes = [nearest_neighbour_order(instance, i, np.flatnonzero(xi[i]))
+                      for i in range(n_a)]
+            solution = Solution(routes)
+            objective = float(math.fsum((c * xi).ravel()))
+    if solution is None and status.has_solution:
+        status = Status.NO_SOLUTION
+    gap = float(stats.mip_gap) if stats is not None and math.isfinite(stats.mip_gap) else None
+    nodes = int(stats.mip_node_count) if stats is not None else 0
+    info = {"model": "assignment (eqs. 3-5)", "assignment_objective": objective,
+            "assignment_status": model_status.value,
+            "assignment_bound": (float(stats.mip_dual_bound) / scale if stats is not None
+                                 and math.isfinite(stats.mip_dual_bound) else None),
+            "note": "objective of eqs. 3-5 (star distances); not the path cost, not a bound on it",
+            "ordering": "nearest neighbour from the robot's start", "gap": gap,
+            "nodes": max(nodes, 0), "mip_rel_gap": opts.mip_rel_gap, "threads": opts.threads,
+            "cvxpy_status": str(prob.status), "solver_error": solver_error,
+            "solver_warnings": sorted({str(w.message) for w in caught})}
+    if opts.write_model is not None:
+        # HiGHS writes it during the solve and reports nothing if it cannot: look for it (the
+        # path was checked before the solve, so this is a disk that failed meanwhile)
+        if not os.path.isfile(opts.write_model):
+            raise InputError("write_model", f"is {opts.write_model!r}; HiGHS did not write the "
+                                            "model there")
+        info["model_file"] = opts.write_model
+    return Result("assignment", status, solution, lower_bound=None,
+                  runtime_s=time.perf_counter() - t0, stage_times={"solve": solve_s},
+                  info=info)

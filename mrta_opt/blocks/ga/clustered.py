@@ -1,0 +1,355 @@
+"""The GA of the paper's section 3.3: one robot's visiting order over the tasks of its cluster.
+
+Chromosome: a permutation of the cluster's tasks. Fitness: the robot's route length from its
+start (open, or closed when the instance returns to start). Each generation draws parents by
+tournament, makes children by PMX, mutants by swap / reversion / insertion (Fig. 1), and keeps the
+best ``population`` of parents, children and mutants together (elitist ``(mu + lambda)``
+replacement, so the best cost never gets worse). One generation is one compiled call; the stopping
+criteria (:mod:`.termination`) are checked between generations.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mrta_opt.blocks.ga.operators import mutate, pmx_cut, route_cost, tournament, two_points
+from mrta_opt.blocks.ga.termination import (
+    Criterion,
+    Pace,
+    StopState,
+    default_rule,
+    fired,
+    safe_steps,
+)
+from mrta_opt.core import interrupt
+from mrta_opt.core.errors import InputError
+
+__all__ = ["GAParams", "RouteGAResult", "as_params", "local_distances", "solve_route"]
+
+
+@dataclass(frozen=True)
+class GAParams:
+    """Parameters of the GA, shared by the clustered and the non-clustering GA.
+
+    Parameters
+    ----------
+    population
+        Individuals kept each generation (``>= 2``).
+    crossover_rate
+        Children per generation as a fraction of ``population`` (made in PMX pairs).
+    mutation_rate
+        Mutants per generation as a fraction of ``population``.
+    tournament_size
+        Individuals drawn per tournament (``>= 1``; 1 is uniform random selection).
+    mutation_weights
+        Relative probabilities of swap, reversion and insertion.
+    max_iterations
+        A safety ceiling on generations, whatever the other criteria say.
+    """
+
+    population: int = 40
+    crossover_rate: float = 0.8
+    mutation_rate: float = 0.5
+    tournament_size: int = 3
+    mutation_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    max_iterations: int = 100_000
+
+    def __post_init__(self) -> None:
+        def whole(name: str, low: int) -> None:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < low:
+                raise InputError(name, f"is {v!r}; expected a whole number >= {low}")
+
+        whole("population", 2)
+        whole("tournament_size", 1)
+        whole("max_iterations", 1)
+        for name in ("crossover_rate", "mutation_rate"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 10:
+                raise InputError(name, f"is {v!r}; expected a number in [0, 10]")
+        w = self.mutation_weights
+        if (not isinstance(w, tuple) or len(w) != 3
+                or not all(isinstance(x, int | float) and math.isfinite(x) and x >= 0 for x in w)
+                or sum(w) <= 0):
+            raise InputError("mutation_weights", f"is {w!r}; expected three numbers >= 0, "
+                             "not all zero")
+        if self.n_children + self.n_mutants == 0:
+            raise InputError("crossover_rate", "and mutation_rate make no offspring; raise one")
+
+    @property
+    def n_children(self) -> int:
+        """Children per generation (even: PMX makes them in pairs)."""
+        return 2 * round(self.crossover_rate * self.population / 2)
+
+    @property
+    def n_mutants(self) -> int:
+        """Mutants per generation."""
+        return round(self.mutation_rate * self.population)
+
+    @property
+    def mutation_probs(self) -> tuple[float, float]:
+        """Probabilities of swap and of reversion (insertion takes the rest)."""
+        s = float(sum(self.mutation_weights))
+        return self.mutation_weights[0] / s, self.mutation_weights[1] / s
+
+
+def as_params(value: Any) -> GAParams:
+    """``value`` as :class:`GAParams`: ``None`` (defaults), an instance, or a dict of its fields.
+
+    Raises
+    ------
+    InputError
+        On an unknown field (``params``) or a bad value (that field).
+    """
+    if value is None:
+        return GAParams()
+    if isinstance(value, GAParams):
+        return value
+    if isinstance(value, Mapping):
+        try:
+            return GAParams(**value)
+        except TypeError as exc:
+            raise InputError("params", f"is {dict(value)!r:.80}: {exc}") from None
+    raise InputError("params", f"is {value!r:.60}; expected GAParams or a dict of its fields")
+
+
+@dataclass(frozen=True, eq=False)
+class RouteGAResult:
+    """One route GA run.
+
+    Attributes
+    ----------
+    order
+        The best visiting order, as indices into the ``points`` given.
+    cost
+        Its route length.
+    iterations
+        Generations run.
+    last_improvement
+        The generation at which the best cost last decreased (0: the initial population).
+    nfe
+        Fitness evaluations, the initial population included.
+    history_nfe, history_best
+        After the initial population and after each generation: NFE so far and best cost.
+    elapsed_s
+        Wall-clock seconds.
+    stopped_by
+        The name of the criterion that stopped the run.
+    """
+
+    order: NDArray[np.int64]
+    cost: float
+    iterations: int
+    last_improvement: int
+    nfe: int
+    history_nfe: NDArray[np.int64] = field(repr=False)
+    history_best: NDArray[np.float64] = field(repr=False)
+    elapsed_s: float = 0.0
+    stopped_by: str = ""
+
+
+def local_distances(start: ArrayLike, points: ArrayLike) -> NDArray[np.float64]:
+    """``(m+1, m+1)`` Euclidean distances, node 0 the robot's start and node ``t+1`` point ``t``."""
+    nodes = np.vstack([np.asarray(start, dtype=np.float64).reshape(1, 2),
+                       np.asarray(points, dtype=np.float64).reshape(-1, 2)])
+    diff = nodes[:, None, :] - nodes[None, :, :]
+    return np.hypot(diff[..., 0], diff[..., 1])
+
+
+@numba.njit(cache=True, nogil=True)
+def _evaluate_all(pop: NDArray[np.int64], dist: NDArray[np.float64],
+                  closed: bool) -> NDArray[np.float64]:
+    out = np.empty(pop.shape[0])
+    for i in range(pop.shape[0]):
+        out[i] = route_cost(pop[i], dist, closed)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _generations(
+    pop: NDArray[np.int64],
+    fit: NDArray[np.float64],
+    dist: NDArray[np.float64],
+    closed: bool,
+    rng: np.random.Generator,
+    n_gen: int,
+    n_children: int,
+    n_mutants: int,
+    tsize: int,
+    w_swap: float,
+    w_rev: float,
+    best_out: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Run ``n_gen`` generations; ``best_out[g]`` gets the best cost after generation ``g``."""
+    npop, m = pop.shape
+    total = npop + n_children + n_mutants
+    allpop = np.empty((total, m), dtype=np.int64)
+    allfit = np.empty(total)
+    for g in range(n_gen):
+        allpop[:npop] = pop
+        allfit[:npop] = fit
+        k = npop
+        for _ in range(n_children // 2):
+            i = tournament(fit, tsize, rng)
+            j = tournament(fit, tsize, rng)
+            a, b = two_points(m + 1, rng)
+            allpop[k] = pmx_cut(pop[i], pop[j], a, b)
+            allpop[k + 1] = pmx_cut(pop[j], pop[i], a, b)
+            allfit[k] = route_cost(allpop[k], dist, closed)
+            allfit[k + 1] = route_cost(allpop[k + 1], dist, closed)
+            k += 2
+        for _ in range(n_mutants):
+            i = tournament(fit, tsize, rng)
+            allpop[k] = mutate(pop[i], rng, w_swap, w_rev)
+            allfit[k] = route_cost(allpop[k], dist, closed)
+            k += 1
+        keep = _survivors(allfit, npop)
+        pop = allpop[keep]
+        fit = allfit[keep]
+        best_out[g] = fit[0]
+    return pop, fit
+
+
+@numba.njit(cache=True, nogil=True)
+def _survivors(allfit: NDArray[np.float64], npop: int) -> NDArray[np.int64]:
+    """The ``npop`` best, one per distinct cost first: copies of one tour would otherwise fill the
+    population within a few generations and stall it in a local optimum. Copies fill any seats
+    left. The sort is stable, so ties keep parents (and the incumbent) first."""
+    order = np.argsort(allfit, kind="mergesort")
+    keep = np.empty(npop, dtype=np.int64)
+    dup = np.empty(order.shape[0], dtype=np.int64)
+    nk = 0
+    nd = 0
+    prev = -np.inf
+    for idx in order:
+        f = allfit[idx]
+        # relative only: an absolute floor would merge every tour of a micro-scale instance
+        # (costs ~1e-6) into one "distinct" cost and change the search with the units
+        if f - prev > 1e-9 * abs(f):
+            if nk < npop:
+                keep[nk] = idx
+                nk += 1
+            prev = f
+        else:
+            dup[nd] = idx
+            nd += 1
+    d = 0
+    while nk < npop:
+        keep[nk] = dup[d]
+        nk += 1
+        d += 1
+    return keep
+
+
+def _trivial(m: int, dist: NDArray[np.float64], closed: bool, t0: float) -> RouteGAResult:
+    order = np.arange(m, dtype=np.int64)
+    if m == 2 and route_cost(order[::-1].copy(), dist, closed) < route_cost(order, dist, closed):
+        order = order[::-1].copy()
+    cost = float(route_cost(order, dist, closed))
+    nfe = 2 if m == 2 else 1
+    return RouteGAResult(order, cost, 0, 0, nfe, np.array([nfe], dtype=np.int64),
+                         np.array([cost]), time.perf_counter() - t0, "trivial")
+
+
+def solve_route(
+    start: ArrayLike,
+    points: ArrayLike,
+    rng: np.random.Generator,
+    *,
+    params: GAParams | None = None,
+    stop: Criterion | None = None,
+    closed: bool = False,
+    init: ArrayLike | None = None,
+) -> RouteGAResult:
+    """Best visiting order of ``points`` for a robot at ``start``, by the paper's GA.
+
+    Parameters
+    ----------
+    start
+        The robot's start, ``(2,)``.
+    points
+        The cluster's tasks, ``(m, 2)``.
+    rng
+        The run's only source of randomness.
+    params
+        GA parameters (defaults: :class:`GAParams`).
+    stop
+        Stopping criterion; default the calibrated polynomial rule
+        (:func:`~mrta_opt.blocks.ga.termination.default_rule`). ``params.max_iterations`` always
+        applies.
+    closed
+        Whether the route returns to ``start``.
+    init
+        An optional visiting order (a permutation of ``0..m-1``) placed in the initial population.
+
+    Returns
+    -------
+    RouteGAResult
+
+    Notes
+    -----
+    Clusters of at most two tasks are solved by enumeration, without the GA.
+    """
+    t0 = time.perf_counter()
+    prm = params if params is not None else GAParams()
+    crit: Criterion = stop if stop is not None else default_rule()[0]
+    dist = local_distances(start, points)
+    m = dist.shape[0] - 1
+    if m <= 2:
+        return _trivial(m, dist, closed, t0)
+    npop = prm.population
+    pop = np.argsort(rng.random((npop, m)), axis=1).astype(np.int64)
+    if init is not None:
+        first = np.asarray(init, dtype=np.int64)
+        if first.shape != (m,) or not np.array_equal(np.sort(first), np.arange(m)):
+            raise InputError("init", f"is {first.tolist()!r:.60}; expected a permutation of "
+                             f"0..{m - 1}")
+        pop[0] = first
+    fit = _evaluate_all(pop, dist, closed)
+    order = np.argsort(fit, kind="mergesort")
+    pop, fit = pop[order], fit[order]
+    nfe = npop
+    per_gen = prm.n_children + prm.n_mutants
+    hist_best = [np.array([fit[0]])]
+    best = float(fit[0])
+    last_imp = 0
+    it = 0
+    w_swap, w_rev = prm.mutation_probs
+    stopped_by = "max_iterations"
+    pace = Pace()
+    while it < prm.max_iterations:
+        if interrupt.requested():
+            stopped_by = "interrupted"  # the best so far: the population is always complete
+            break
+        state = StopState(it, nfe, best, time.perf_counter() - t0, it - last_imp, m)
+        if it > 0 and crit(state):
+            stopped_by = fired(crit, state) or type(crit).__name__
+            break
+        # generations the criterion certainly allows run in one compiled call; the run is the same
+        # generation for generation as checking after each one (and the pace only splits them)
+        steps = pace.limit(min(safe_steps(crit, state), prm.max_iterations - it))
+        out = np.empty(steps)
+        t_call = time.perf_counter()
+        with interrupt.restore_ctrl_c():
+            pop, fit = _generations(pop, fit, dist, closed, rng, steps, prm.n_children,
+                                    prm.n_mutants, prm.tournament_size, w_swap, w_rev, out)
+        pace.took(steps, time.perf_counter() - t_call)
+        better = np.flatnonzero(np.diff(out, prepend=best) < 0)
+        if better.size:
+            last_imp = it + 1 + int(better[-1])
+            best = float(out[-1])
+        it += steps
+        nfe += steps * per_gen
+        hist_best.append(out)
+    hb = np.concatenate(hist_best)
+    hn = npop + per_gen * np.arange(len(hb), dtype=np.int64)
+    return RouteGAResult(pop[0].copy(), best, it, last_imp, nfe, hn, hb,
+                         time.perf_counter() - t0, stopped_by)

@@ -1,0 +1,788 @@
+"""Compiled local search and iterated ruin-and-recreate over a whole route set.
+
+The search sees one graph of ``N_t + 2 N_a`` nodes: the tasks, one *start* node per robot and
+one *end* node per robot. A route is ``start_r, tasks..., end_r``; the leg into ``end_r`` costs
+the way home when routes are closed and nothing when they are open, so every move below is
+written once for both kinds of route. Moves are tried only between a task ``u`` and the
+``k`` nodes nearest to it (tasks, and robot starts so that empty routes can be entered), which
+keeps a sweep near-linear in ``N_t``; HGS-style timestamps skip a pair whose two routes have not
+changed since it was last tried. The cap ``L_t`` is checked before any move is scored.
+
+Moves (each can be switched off, for the ablation in ``benchmarks/ablate_improve.py``):
+
+* ``relocate`` / ``oropt_inter``: a segment of 1 (resp. 2..``max_segment``) tasks moved behind
+  ``v`` in another route, possibly reversed;
+* ``swap`` / ``cross``: segments of 1 (resp. up to ``max_segment``) tasks exchanged between two
+  routes (``cross`` is off by default: it measured neutral);
+* ``two_opt_star``: the tails of two routes exchanged (``v`` then ``u`` joined);
+* ``two_opt_star_rev``: the heads joined instead, ``u`` then ``v`` and ``v``'s head backwards,
+  ``u``'s tail backwards at the start of ``v``'s route (this merges two routes into one);
+* ``two_opt``: a stretch of one route reversed;
+* ``oropt_intra``: a segment of 1..``max_segment`` tasks moved elsewhere in its own route.
+
+Each round of the perturbation removes a random task and its nearest neighbours and reinserts
+them by cheapest insertion (in a share of the rounds only into robots that still have tasks, so
+that routes can merge), then runs the local search again; a worse result is accepted within a
+threshold that falls linearly to zero, and the best route set seen is kept. The stop is a round
+budget, so the result depends only on the seed; a deadline can cut it short.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from mrta_opt.core import interrupt
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+
+__all__ = ["MOVES", "LSParams", "RouteState", "improve_routes", "route_cost"]
+
+#: The move families, in the order of the flag array handed to the compiled search.
+MOVES: tuple[str, ...] = (
+    "relocate", "oropt_inter", "swap", "cross", "two_opt_star", "two_opt", "oropt_intra",
+    "two_opt_star_rev",
+)
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class LSParams:
+    """Settings of :func:`improve_routes`.
+
+    Parameters
+    ----------
+    n_neighbours
+        Tasks tried as partners of each task (the granular neighbourhood).
+    n_start_neighbours
+        Robot starts tried as partners of each task (entries into empty routes).
+    max_segment
+        Longest segment moved by Or-opt and cross-exchange.
+    ils_iterations
+        Ruin-and-recreate rounds after the first descent; 0 runs the descent alone.
+    ruin_min, ruin_max
+        Tasks removed per round are drawn from ``[ruin_min, ruin_max]`` (capped at ``N_t - 1``).
+    accept_threshold
+        A worse route set is accepted while it is within this fraction of the current cost
+        times the remaining share of the rounds (record-to-record with a falling bar).
+    merge_share
+        Share of the rounds whose reinsertion avoids robots left without tasks (unless the cap
+        forces them): greedy insertion alone never merges routes, even when one robot doing
+        all the work is optimal (closed routes, say).
+    moves
+        Which move families are on; names from :data:`MOVES` (all but ``cross`` by default).
+    """
+
+    # measured on Table 1 cases 2-5 (benchmarks/ablate_improve.py): 6 neighbours cost as
+    # little as 12 or 20 in 0.6 (0.35) of the time; segments of 3 gain nothing over 2; larger
+    # ruins (up to 30 tasks) beat up to 12 by 0.5% and up to 20 by 0.15%
+    n_neighbours: int = 6
+    n_start_neighbours: int = 3
+    max_segment: int = 2
+    ils_iterations: int = 1000
+    ruin_min: int = 3
+    ruin_max: int = 30
+    accept_threshold: float = 0.01
+    merge_share: float = 0.2
+    # cross-exchange (segments of 2+ swapped) measured neutral on cost (+0.04% and -0.04% on
+    # two sets of instances) for ~8% of the time, so it is off unless asked for
+    moves: tuple[str, ...] = tuple(m for m in MOVES if m != "cross")
+
+    def __post_init__(self) -> None:
+        for name in ("n_neighbours", "max_segment", "ruin_min", "ruin_max"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise InputError(name, f"is {v!r}; expected a whole number >= 1")
+        for name in ("n_start_neighbours", "ils_iterations"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise InputError(name, f"is {v!r}; expected a whole number >= 0")
+        if self.ruin_max < self.ruin_min:
+            raise InputError("ruin_max", f"is {self.ruin_max}; expected >= ruin_min "
+                                         f"({self.ruin_min})")
+        for name in ("accept_threshold", "merge_share"):
+            t = getattr(self, name)
+            if isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 <= t < 1.0:
+                raise InputError(name, f"is {t!r}; expected a number in [0, 1)")
+        if not isinstance(self.moves, tuple | list | str):  # a number would not iterate
+            raise InputError("moves", f"is {self.moves!r:.60}; expected names from {list(MOVES)}")
+        bad = [m for m in self.moves if m not in MOVES]
+        if bad or isinstance(self.moves, str):
+            raise InputError("moves", f"has unknown entries {bad or self.moves!r}; expected "
+                                      f"names from {list(MOVES)}")
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The parameter names, for checking a method's ``**options``."""
+        return tuple(f.name for f in fields(cls))
+
+    def flags(self) -> NDArray[np.int64]:
+        """The move switches as the int array the compiled search reads."""
+        return np.array([m in self.moves for m in MOVES], dtype=np.int64)
+
+
+@dataclass
+class RouteState:
+    """Routes as fixed-width arrays, the form the compiled search works on.
+
+    Attributes
+    ----------
+    rt
+        ``rt[r, :rl[r]]`` is robot ``r``'s tasks in order; shape ``(N_a, L_t)``.
+    rl
+        Route lengths, shape ``(N_a,)``.
+    """
+
+    rt: NDArray[np.int64]
+    rl: NDArray[np.int64]
+
+    @classmethod
+    def from_routes(cls, routes: list[list[int]] | tuple[tuple[int, ...], ...],
+                    cap: int) -> RouteState:
+        """Pack Python routes (each within ``cap``) into arrays."""
+        n_a = len(routes)
+        rt = np.full((n_a, max(cap, 1)), -1, dtype=np.int64)
+        rl = np.zeros(n_a, dtype=np.int64)
+        for r, route in enumerate(routes):
+            if len(route) > cap:
+                raise InputError("routes", f"route {r} has {len(route)} tasks; the cap is {cap}")
+            rt[r, :len(route)] = route
+            rl[r] = len(route)
+        return cls(rt, rl)
+
+    def to_routes(self) -> list[list[int]]:
+        """The routes as Python lists."""
+        return [[int(t) for t in self.rt[r, :self.rl[r]]] for r in range(len(self.rl))]
+
+
+def node_matrix(instance: Instance) -> NDArray[np.float64]:
+    """Distances on the ``tasks, starts, ends`` node set (see the module docstring)."""
+    n_t, n_a = instance.n_tasks, instance.n_robots
+    m = n_t + 2 * n_a
+    d = np.zeros((m, m))
+    d[:n_t, :n_t] = instance.task_task
+    rt = instance.robot_task
+    d[n_t:n_t + n_a, :n_t] = rt
+    d[:n_t, n_t:n_t + n_a] = rt.T
+    if instance.return_to_start:
+        d[:n_t, n_t + n_a:] = rt.T
+    # start -> own end is an empty route, 0 either way; other start/end pairs are never used
+    return d
+
+
+def neighbour_lists(instance: Instance, n_tasks_near: int, n_starts_near: int) -> NDArray[np.int64]:
+    """For each task, its nearest tasks then its nearest robot starts (as node ids)."""
+    n_t, n_a = instance.n_tasks, instance.n_robots
+    kt = min(n_tasks_near, n_t - 1)
+    ks = min(n_starts_near, n_a)
+    tt = np.array(instance.task_task)
+    np.fill_diagonal(tt, np.inf)
+    # a stable sort so ties break by index, the same on every run
+    near_t = np.argsort(tt, axis=1, kind="stable")[:, :kt]
+    near_s = np.argsort(instance.robot_task.T, axis=1, kind="stable")[:, :ks] + n_t
+    return np.ascontiguousarray(np.hstack([near_t, near_s]).astype(np.int64))
+
+
+@numba.njit(cache=True)
+def _node(rt, rl, r, i, n_t, n_a):
+    if i < 0:
+        return n_t + r
+    if i >= rl[r]:
+        return n_t + n_a + r
+    return rt[r, i]
+
+
+@numba.njit(cache=True)
+def _cost(d, rt, rl, n_t, n_a):
+    total = 0.0
+    for r in range(n_a):
+        prev = n_t + r
+        for i in range(rl[r]):
+            total += d[prev, rt[r, i]]
+            prev = rt[r, i]
+        total += d[prev, n_t + n_a + r]
+    return total
+
+
+@numba.njit(cache=True)
+def _store(r, buf, n, rt, rl, route_of, pos_of):
+    for i in range(n):
+        rt[r, i] = buf[i]
+        route_of[buf[i]] = r
+        pos_of[buf[i]] = i
+    for i in range(n, rt.shape[1]):
+        rt[r, i] = -1
+    rl[r] = n
+
+
+@numba.njit(cache=True)
+def _index(rt, rl, route_of, pos_of):
+    for r in range(rl.shape[0]):
+        for i in range(rl[r]):
+            route_of[rt[r, i]] = r
+            pos_of[rt[r, i]] = i
+
+
+@numba.njit(cache=True)
+def _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl, route_of, pos_of, b1, b2):
+    # ru: ... pA [A] nA ...  ->  ... pA [B'] nA ...;  rv: ... v [B] nB ... -> ... v [A'] nB ...
+    n = 0
+    for i in range(iu):
+        b1[n] = rt[ru, i]
+        n += 1
+    for k in range(lb):
+        b1[n] = rt[rv, iv + lb - k] if rb else rt[rv, iv + 1 + k]
+        n += 1
+    for i in range(iu + la, rl[ru]):
+        b1[n] = rt[ru, i]
+        n += 1
+    m = 0
+    for i in range(iv + 1):
+        b2[m] = rt[rv, i]
+        m += 1
+    for k in range(la):
+        b2[m] = rt[ru, iu + la - 1 - k] if ra else rt[ru, iu + k]
+        m += 1
+    for i in range(iv + 1 + lb, rl[rv]):
+        b2[m] = rt[rv, i]
+        m += 1
+    _store(ru, b1, n, rt, rl, route_of, pos_of)
+    _store(rv, b2, m, rt, rl, route_of, pos_of)
+
+
+@numba.njit(cache=True)
+def _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2):
+    # ru = ru[:cu+1] + rv[cv+1:], rv = rv[:cv+1] + ru[cu+1:]
+    n = 0
+    for i in range(cu + 1):
+        b1[n] = rt[ru, i]
+        n += 1
+    for i in range(cv + 1, rl[rv]):
+        b1[n] = rt[rv, i]
+        n += 1
+    m = 0
+    for i in range(cv + 1):
+        b2[m] = rt[rv, i]
+        m += 1
+    for i in range(cu + 1, rl[ru]):
+        b2[m] = rt[ru, i]
+        m += 1
+    _store(ru, b1, n, rt, rl, route_of, pos_of)
+    _store(rv, b2, m, rt, rl, route_of, pos_of)
+
+
+@numba.njit(cache=True)
+def _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2):
+    # ru = ru[:iu+1] + reversed(rv[:iv+1]), rv = reversed(ru[iu+1:]) + rv[iv+1:]
+    n = 0
+    for i in range(iu + 1):
+        b1[n] = rt[ru, i]
+        n += 1
+    for i in range(iv, -1, -1):
+        b1[n] = rt[rv, i]
+        n += 1
+    m = 0
+    for i in range(rl[ru] - 1, iu, -1):
+        b2[m] = rt[ru, i]
+        m += 1
+    for i in range(iv + 1, rl[rv]):
+        b2[m] = rt[rv, i]
+        m += 1
+    _store(ru, b1, n, rt, rl, route_of, pos_of)
+    _store(rv, b2, m, rt, rl, route_of, pos_of)
+
+
+@numba.njit(cache=True)
+def _apply_reverse(r, i, j, rt, rl, route_of, pos_of, b1):
+    # reverse positions i..j inclusive
+    n = rl[r]
+    for k in range(n):
+        b1[k] = rt[r, k]
+    for k in range(j - i + 1):
+        b1[i + k] = rt[r, j - k]
+    _store(r, b1, n, rt, rl, route_of, pos_of)
+
+
+@numba.njit(cache=True)
+def _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1):
+    # move segment [iu, iu+la) of route r to just after position iv (iv outside the segment)
+    n = 0
+    if iv < iu:
+        for k in range(iv + 1):
+            b1[n] = rt[r, k]
+            n += 1
+        for k in range(la):
+            b1[n] = rt[r, iu + la - 1 - k] if ra else rt[r, iu + k]
+            n += 1
+        for k in range(iv + 1, iu):
+            b1[n] = rt[r, k]
+            n += 1
+        for k in range(iu + la, rl[r]):
+            b1[n] = rt[r, k]
+            n += 1
+    else:
+        for k in range(iu):
+            b1[n] = rt[r, k]
+            n += 1
+        for k in range(iu + la, iv + 1):
+            b1[n] = rt[r, k]
+            n += 1
+        for k in range(la):
+            b1[n] = rt[r, iu + la - 1 - k] if ra else rt[r, iu + k]
+            n += 1
+        for k in range(iv + 1, rl[r]):
+            b1[n] = rt[r, k]
+            n += 1
+    _store(r, b1, n, rt, rl, route_of, pos_of)
+
+
+@numba.njit(cache=True)
+def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, b1, b2):
+    """Apply the first improving move between task ``u`` and node ``v``; return its gain."""
+    ru = route_of[u]
+    iu = pos_of[u]
+    if v < n_t:
+        rv = route_of[v]
+        iv = pos_of[v]
+    else:
+        rv = v - n_t
+        iv = -1
+    if ru != rv:
+        # segment exchanges: A = ru[iu:iu+la] goes behind v, B = rv[iv+1:iv+1+lb] takes its place
+        for la in range(1, max_seg + 1):
+            if iu + la > rl[ru]:
+                break
+            if la > 1 and flags[1] == 0 and flags[3] == 0:
+                break
+            a1 = rt[ru, iu]
+            a2 = rt[ru, iu + la - 1]
+            pa = _node(rt, rl, ru, iu - 1, n_t, n_a)
+            na = _node(rt, rl, ru, iu + la, n_t, n_a)
+            for lb in range(0, max_seg + 1):
+                if iv + 1 + lb > rl[rv]:
+                    break
+                if lb == 0:
+                    on = flags[0] if la == 1 else flags[1]
+                elif la == 1 and lb == 1:
+                    on = flags[2]
+                else:
+                    on = flags[3]
+                if on == 0:
+                    continue
+                if rl[rv] - lb + la > cap or rl[ru] - la + lb > cap:
+                    continue
+                nb = _node(rt, rl, rv, iv + 1 + lb, n_t, n_a)
+                if lb == 0:
+                    old = d[pa, a1] + d[a2, na] + d[v, nb]
+                    base = d[pa, na]
+                    for ra in range(2 if la > 1 else 1):
+                        f = a2 if ra else a1
+                        la_ = a1 if ra else a2
+                        delta = base + d[v, f] + d[la_, nb] - old
+                        if delta < -_EPS:
+                            _apply_exchange(ru, iu, la, ra, rv, iv, 0, 0, rt, rl, route_of,
+                                            pos_of, b1, b2)
+                            return -delta
+                else:
+                    bb1 = rt[rv, iv + 1]
+                    bb2 = rt[rv, iv + lb]
+                    old = d[pa, a1] + d[a2, na] + d[v, bb1] + d[bb2, nb]
+                    for ra in range(2 if la > 1 else 1):
+                        f = a2 if ra else a1
+                        la_ = a1 if ra else a2
+                        ins_a = d[v, f] + d[la_, nb]
+                        for rb in range(2 if lb > 1 else 1):
+                            g = bb2 if rb else bb1
+                            lg = bb1 if rb else bb2
+                            delta = d[pa, g] + d[lg, na] + ins_a - old
+                            if delta < -_EPS:
+                                _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl,
+                                                route_of, pos_of, b1, b2)
+                                return -delta
+        if flags[4]:
+            # tails: (cu, cv) = (iu-1, iv) joins v -> u; (iu, iv-1) joins u -> v
+            for variant in range(2):
+                if variant == 0:
+                    cu = iu - 1
+                    cv = iv
+                else:
+                    if iv < 0:
+                        break
+                    cu = iu
+                    cv = iv - 1
+                len_tu = rl[ru] - cu - 1
+                len_tv = rl[rv] - cv - 1
+                if len_tu == 0 and len_tv == 0:
+                    continue
+                if cu + 1 + len_tv > cap or cv + 1 + len_tu > cap:
+                    continue
+                hu = _node(rt, rl, ru, cu, n_t, n_a)
+                hv = _node(rt, rl, rv, cv, n_t, n_a)
+                eu = n_t + n_a + ru
+                ev = n_t + n_a + rv
+                if len_tu > 0:
+                    tuf = rt[ru, cu + 1]
+                    tul = rt[ru, rl[ru] - 1]
+                    old = d[hu, tuf] + d[tul, eu]
+                    new_v = d[hv, tuf] + d[tul, ev]
+                else:
+                    old = d[hu, eu]
+                    new_v = d[hv, ev]
+                if len_tv > 0:
+                    tvf = rt[rv, cv + 1]
+                    tvl = rt[rv, rl[rv] - 1]
+                    old += d[hv, tvf] + d[tvl, ev]
+                    new_u = d[hu, tvf] + d[tvl, eu]
+                else:
+                    old += d[hv, ev]
+                    new_u = d[hu, eu]
+                delta = new_u + new_v - old
+                if delta < -_EPS:
+                    _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
+                    return -delta
+        if flags[7] and iv >= 0:
+            # ru = ru[:iu+1] + reversed(rv[:iv+1]); rv = reversed(ru[iu+1:]) + rv[iv+1:]
+            len_tu = rl[ru] - iu - 1
+            if iu + iv + 2 <= cap and len_tu + rl[rv] - iv - 1 <= cap:
+                eu = n_t + n_a + ru
+                sv0 = n_t + rv
+                fv = rt[rv, 0]
+                sv = _node(rt, rl, rv, iv + 1, n_t, n_a)
+                old = d[sv0, fv] + d[v, sv]
+                new = d[u, v] + d[fv, eu]
+                if len_tu > 0:
+                    su = rt[ru, iu + 1]
+                    lu = rt[ru, rl[ru] - 1]
+                    old += d[u, su] + d[lu, eu]
+                    new += d[sv0, lu] + d[su, sv]
+                else:
+                    old += d[u, eu]
+                    new += d[sv0, sv]
+                delta = new - old
+                if delta < -_EPS:
+                    _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
+                    return -delta
+        return 0.0
+    # same route
+    r = ru
+    if flags[5]:
+        i = min(iu, iv)
+        j = max(iu, iv)
+        if j > i + 1:
+            x = _node(rt, rl, r, i, n_t, n_a)
+            y = rt[r, j]
+            xn = rt[r, i + 1]
+            yn = _node(rt, rl, r, j + 1, n_t, n_a)
+            # reverse i+1..j: x-y and xn-yn become adjacent
+            delta = d[x, y] + d[xn, yn] - d[x, xn] - d[y, yn]
+            if delta < -_EPS:
+                _apply_reverse(r, i + 1, j, rt, rl, route_of, pos_of, b1)
+                return -delta
+            if i >= 0:
+                # reverse i..j-1: x and y become adjacent the other way round
+                xp = _node(rt, rl, r, i - 1, n_t, n_a)
+                yp = rt[r, j - 1]
+                delta = d[xp, yp] + d[x, y] - d[xp, x] - d[yp, y]
+                if delta < -_EPS:
+                    _apply_reverse(r, i, j - 1, rt, rl, route_of, pos_of, b1)
+                    return -delta
+    if flags[6]:
+        for la in range(1, max_seg + 1):
+            if iu + la > rl[r]:
+                break
+            if iv >= iu and iv <= iu + la - 1:
+                break
+            if iv == iu - 1:
+                break
+            a1 = rt[r, iu]
+            a2 = rt[r, iu + la - 1]
+            pa = _node(rt, rl, r, iu - 1, n_t, n_a)
+            na = _node(rt, rl, r, iu + la, n_t, n_a)
+            w = _node(rt, rl, r, iv + 1, n_t, n_a)
+            base = d[pa, na] - d[pa, a1] - d[a2, na] - d[v, w]
+            for ra in range(2 if la > 1 else 1):
+                f = a2 if ra else a1
+                la_ = a1 if ra else a2
+                delta = base + d[v, f] + d[la_, w]
+                if delta < -_EPS:
+                    _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1)
+                    return -delta
+    return 0.0
+
+
+@numba.njit(cache=True)
+def _descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, order,
+             lastmod, lasttest, clock, b1, b2):
+    """First-improvement descent to a local optimum; returns the total gain and move count."""
+    gain = 0.0
+    n_moves = 0
+    improved = True
+    while improved:
+        improved = False
+        for idx in range(order.shape[0]):
+            u = order[idx]
+            since = lasttest[u]
+            lasttest[u] = clock[0]
+            for k in range(neigh.shape[1]):
+                v = neigh[u, k]
+                ru = route_of[u]
+                rv = route_of[v] if v < n_t else v - n_t
+                if lastmod[ru] < since and lastmod[rv] < since:
+                    continue
+                g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags,
+                              max_seg, b1, b2)
+                if g > 0.0:
+                    gain += g
+                    n_moves += 1
+                    clock[0] += 1
+                    lastmod[ru] = clock[0]
+                    lastmod[rv] = clock[0]
+                    # the routes u and v now sit in may differ from those before the move
+                    lastmod[route_of[u]] = clock[0]
+                    if v < n_t:
+                        lastmod[route_of[v]] = clock[0]
+                    improved = True
+    return gain, n_moves
+
+
+@numba.njit(cache=True)
+def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, lastmod, clock,
+                   removed, b1, merge):
+    c = rng.integers(0, n_t)
+    removed[0] = c
+    for k in range(q - 1):
+        removed[k + 1] = near[c, k]
+    gone = np.zeros(n_t, dtype=np.bool_)
+    for k in range(q):
+        gone[removed[k]] = True
+    clock[0] += 1
+    for r in range(n_a):
+        n = 0
+        hit = False
+        for i in range(rl[r]):
+            t = rt[r, i]
+            if gone[t]:
+                hit = True
+            else:
+                b1[n] = t
+                n += 1
+        if hit:
+            _store(r, b1, n, rt, rl, route_of, pos_of)
+            lastmod[r] = clock[0]
+    # reinsert in random order, each at its cheapest feasible place
+    perm = removed[:q].copy()
+    for k in range(q - 1, 0, -1):
+        j = rng.integers(0, k + 1)
+        tmp = perm[k]
+        perm[k] = perm[j]
+        perm[j] = tmp
+    for k in range(q):
+        t = perm[k]
+        best = np.inf
+        br = -1
+        bi = -1
+        for rr in range(2 * n_a):
+            r = rr % n_a
+            if rr == n_a and (br >= 0 or not merge):
+                break
+            # a merging round first tries only robots that still have tasks
+            if rl[r] >= cap or (merge and rr < n_a and rl[r] == 0):
+                continue
+            prev = n_t + r
+            for i in range(rl[r] + 1):
+                nxt = rt[r, i] if i < rl[r] else n_t + n_a + r
+                delta = d[prev, t] + d[t, nxt] - d[prev, nxt]
+                if delta < best:
+                    best = delta
+                    br = r
+                    bi = i
+                prev = nxt
+        n = 0
+        for i in range(bi):
+            b1[n] = rt[br, i]
+            n += 1
+        b1[n] = t
+        n += 1
+        for i in range(bi, rl[br]):
+            b1[n] = rt[br, i]
+            n += 1
+        _store(br, b1, n, rt, rl, route_of, pos_of)
+        lastmod[br] = clock[0]
+
+
+@numba.njit(cache=True)
+def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, ruin_min,
+            ruin_max, threshold, merge_share, state, best_rt, best_rl):
+    """Run ``n_iter`` rounds of ruin-recreate + descent from ``rt``, continuing ``state``.
+
+    ``state`` = [rounds done, total rounds, best cost, current cost, descended]. ``rt``/``rl``
+    hold the current route set on entry and exit; ``best_rt``/``best_rl`` the best seen.
+    """
+    route_of = np.zeros(n_t, dtype=np.int64)
+    pos_of = np.zeros(n_t, dtype=np.int64)
+    _index(rt, rl, route_of, pos_of)
+    width = rt.shape[1] + 2 * max_seg + 2
+    b1 = np.empty(width, dtype=np.int64)
+    b2 = np.empty(width, dtype=np.int64)
+    removed = np.empty(n_t, dtype=np.int64)
+    lastmod = np.ones(n_a, dtype=np.int64)
+    lasttest = np.zeros(n_t, dtype=np.int64)
+    clock = np.ones(1, dtype=np.int64)
+    order = np.arange(n_t)
+    keep_rt = rt.copy()
+    keep_rl = rl.copy()
+    cur = state[3]
+    done = int(state[0])
+    total = int(state[1])
+    if state[4] == 0.0:
+        state[4] = 1.0
+        _descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, order,
+                 lastmod, lasttest, clock, b1, b2)
+        cur = _cost(d, rt, rl, n_t, n_a)
+        if cur < state[2]:
+            state[2] = cur
+            best_rt[:, :] = rt
+            best_rl[:] = rl
+    hi = min(ruin_max, n_t - 1, near.shape[1] + 1)
+    lo = min(ruin_min, hi)
+    for it in range(n_iter):
+        if lo < 1:
+            break
+        keep_rt[:, :] = rt
+        keep_rl[:] = rl
+        q = rng.integers(lo, hi + 1)
+        merge = merge_share > 0.0 and rng.random() < merge_share
+        _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, lastmod,
+                       clock, removed, b1, merge)
+        for k in range(n_t - 1, 0, -1):
+            j = rng.integers(0, k + 1)
+            tmp = order[k]
+            order[k] = order[j]
+            order[j] = tmp
+        _descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, order,
+                 lastmod, lasttest, clock, b1, b2)
+        new = _cost(d, rt, rl, n_t, n_a)
+        bar = threshold * cur * (1.0 - (done + it) / max(total, 1))
+        if new < state[2] - _EPS:
+            state[2] = new
+            best_rt[:, :] = rt
+            best_rl[:] = rl
+        if new < cur + bar:
+            cur = new
+        else:
+            clock[0] += 1
+            for r in range(n_a):
+                changed = keep_rl[r] != rl[r]
+                if not changed:
+                    for i in range(rl[r]):
+                        if keep_rt[r, i] != rt[r, i]:
+                            changed = True
+                            break
+                if changed:
+                    lastmod[r] = clock[0]
+            rt[:, :] = keep_rt
+            rl[:] = keep_rl
+            _index(rt, rl, route_of, pos_of)
+    state[0] = done + n_iter
+    state[3] = cur
+
+
+def route_cost(instance: Instance, routes: list[list[int]]) -> float:
+    """Total cost of ``routes`` on the search's node matrix (fast; not the independent check)."""
+    st = RouteState.from_routes(routes, instance.cap)
+    return float(_cost(node_matrix(instance), st.rt, st.rl, instance.n_tasks, instance.n_robots))
+
+
+def improve_routes(
+    instance: Instance,
+    routes: list[list[int]] | tuple[tuple[int, ...], ...],
+    rng: np.random.Generator,
+    params: LSParams | None = None,
+    *,
+    deadline: float | None = None,
+    chunk: int = 50,
+) -> tuple[list[list[int]], dict[str, Any]]:
+    """Improve a feasible route set by local search and ruin-and-recreate.
+
+    Parameters
+    ----------
+    instance
+        The problem.
+    routes
+        A starting route set, one list per robot, each within ``instance.cap``.
+    rng
+        The random stream for the perturbations and the sweep orders.
+    params
+        Search settings; the defaults when ``None``.
+    deadline
+        A ``time.perf_counter()`` value after which no further round starts (a cap; without
+        it the result depends only on ``rng`` and ``params``).
+    chunk
+        Rounds run between two looks at the clock.
+
+    Returns
+    -------
+    routes, info
+        The best route set found (never costlier than the start) and counters:
+        ``start_cost``, ``descent_cost`` (after the first descent), ``final_cost``,
+        ``iterations`` run, and ``trace``, ``(rounds, best cost)`` after the descent and after
+        every ``chunk`` rounds.
+    """
+    import time
+
+    p = params if params is not None else LSParams()
+    n_t, n_a, cap = instance.n_tasks, instance.n_robots, instance.cap
+    st = RouteState.from_routes(routes, cap)
+    d, unit = _in_search_units(node_matrix(instance))
+    start = float(_cost(d, st.rt, st.rl, n_t, n_a))
+    if n_t < 2:
+        c = start * unit
+        return st.to_routes(), {"start_cost": c, "descent_cost": c,
+                                "final_cost": c, "iterations": 0, "trace": [(0, c)]}
+    neigh = neighbour_lists(instance, p.n_neighbours, p.n_start_neighbours)
+    near = neighbour_lists(instance, max(p.ruin_max, 1), 0)
+    best_rt = st.rt.copy()
+    best_rl = st.rl.copy()
+    state = np.array([0.0, float(p.ils_iterations), start, start, 0.0])
+    flags = p.flags()
+    # the first call does the descent and no rounds, to record its cost
+    with interrupt.restore_ctrl_c():
+        _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,
+                p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt,
+                best_rl)
+    descent = float(state[3])
+    done = 0
+    trace: list[tuple[int, float]] = [(0, float(state[2]))]
+    while done < p.ils_iterations:
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
+        if interrupt.requested():  # the best route set so far is always complete
+            break
+        step = min(chunk, p.ils_iterations - done)
+        with interrupt.restore_ctrl_c():
+            _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng,
+                    step, p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state,
+                    best_rt, best_rl)
+        done += step
+        trace.append((done, float(state[2])))
+    best = RouteState(best_rt, best_rl)
+    return best.to_routes(), {"start_cost": start * unit, "descent_cost": descent * unit,
+                              "final_cost": float(state[2]) * unit, "iterations": done,
+                              "trace": [(k, c * unit) for k, c in trace]}
+
+
+def _in_search_units(d: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    """``d / unit`` and ``unit``: a power of two that lifts a micro-scale matrix (longest arc
+    below 1) to a longest arc in [512, 1024), so the absolute ``_EPS`` of the compiled moves is
+    as small, relative to the arcs, as on the usual boxes. Powers of two scale exactly, so every
+    comparison of sums is the same as in the original units; other matrices are untouched."""
+    top = float(d.max(initial=0.0))
+    if not 0.0 < top < 1.0:
+        return d, 1.0
+    unit = 2.0 ** (math.floor(math.log2(top)) - 9)
+    return d / unit, unit

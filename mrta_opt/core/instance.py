@@ -1,0 +1,296 @@
+"""The problem: robots with start positions, tasks with positions, and a per-robot task cap.
+
+See docs/PROBLEM.md for the contract: Euclidean float64 distances on the coordinates as
+given, every task done by exactly one robot, at most ``L_t`` tasks per robot, open routes unless
+``return_to_start``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mrta_opt.core.errors import InfeasibleInstanceError, InputError
+
+__all__ = ["Instance", "as_points", "default_cap"]
+
+_FLOAT_MAX = float(np.finfo(np.float64).max)  # a Python float: int > float is exact
+
+
+def as_points(value: Any, field_name: str) -> NDArray[np.float64]:
+    """Validate ``value`` as an ``(n, 2)`` array of finite coordinates and return a read-only copy.
+
+    Raises
+    ------
+    InputError
+        On ragged rows, non-numeric entries, a wrong shape or a non-finite coordinate; the
+        message names ``field_name`` and the value.
+    """
+    if isinstance(value, np.ndarray):
+        raw = value
+    else:
+        if not isinstance(value, list | tuple):
+            raise InputError(field_name, f"expected a list of [x, y] pairs, got {value!r:.60}")
+        for k, row in enumerate(value):
+            if not isinstance(row, list | tuple | np.ndarray) or len(row) != 2:
+                raise InputError(field_name, f"row {k} is {row!r:.60}; expected [x, y]")
+            for c in row:
+                # bool is an int subclass; a coordinate of true is a mistake, not 1.0
+                if isinstance(c, bool) or not isinstance(c, int | float | np.number):
+                    raise InputError(field_name, f"row {k} has a non-numeric coordinate {c!r:.40}")
+                if isinstance(c, int) and abs(c) > _FLOAT_MAX:
+                    # JSON ints are unbounded; numpy would raise a bare OverflowError
+                    raise InputError(field_name, f"row {k} has a {len(str(abs(c)))}-digit "
+                                                 "coordinate, too large for float64")
+        raw = np.asarray(value, dtype=np.float64) if value else np.zeros((0, 2))
+    if raw.dtype.kind not in "iuf":
+        raise InputError(field_name, f"has dtype {raw.dtype}; expected numbers")
+    arr = np.array(raw, dtype=np.float64)
+    if arr.size == 0:
+        arr = arr.reshape(0, 2)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise InputError(field_name, f"has shape {arr.shape}; expected (n, 2)")
+    bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
+    if bad.size:
+        k = int(bad[0])
+        x, y = float(arr[k, 0]), float(arr[k, 1])  # plain floats: "nan", not "np.float64(nan)"
+        raise InputError(field_name, f"row {k} has a non-finite coordinate ({x!r}, {y!r})")
+    arr.setflags(write=False)
+    return arr
+
+
+def _readonly(a: NDArray[Any]) -> NDArray[Any]:
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False, init=False, repr=False)
+class Instance:
+    """A multi-robot task allocation instance, validated once at construction.
+
+    Parameters
+    ----------
+    robots
+        Robot start positions, shape ``(N_a, 2)``.
+    tasks
+        Task positions, shape ``(N_t, 2)``.
+    max_tasks_per_robot
+        The cap ``L_t`` of the paper's eq. 5, or ``None`` for no cap.
+    return_to_start
+        Whether each robot's route closes back at its start.
+    name
+        A label carried into solution files and reports.
+    attributes
+        Optional per-task attributes (the fire scenario's ``size`` and ``health``), each of length
+        ``N_t``.
+    extra
+        Any other keys of the instance file, kept so that a round trip loses nothing.
+
+    Raises
+    ------
+    InputError
+        On any malformed field.
+    InfeasibleInstanceError
+        When no solution can exist: ``N_a * L_t < N_t``, or tasks but no robots.
+
+    Examples
+    --------
+    >>> inst = Instance(robots=[[0, 0]], tasks=[[3, 4], [3, 0]], max_tasks_per_robot=2)
+    >>> float(inst.robot_task[0, 0])
+    5.0
+    """
+
+    robots: NDArray[np.float64]
+    tasks: NDArray[np.float64]
+    max_tasks_per_robot: int | None = None
+    return_to_start: bool = False
+    name: str = ""
+    attributes: Mapping[str, NDArray[np.float64]] = field(default_factory=dict)
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def __init__(
+        self,
+        robots: ArrayLike,
+        tasks: ArrayLike,
+        max_tasks_per_robot: int | None = None,
+        return_to_start: bool = False,
+        name: str = "",
+        attributes: Mapping[str, ArrayLike] | None = None,
+        extra: Mapping[str, Any] | None = None,
+    ) -> None:
+        r = as_points(robots, "robots")
+        t = as_points(tasks, "tasks")
+        cap: Any = max_tasks_per_robot
+        if cap is not None:
+            if isinstance(cap, bool) or not isinstance(cap, int | np.integer):
+                if isinstance(cap, float) and cap.is_integer():
+                    cap = int(cap)
+                else:
+                    raise InputError(
+                        "max_tasks_per_robot", f"is {cap!r}; expected a whole number >= 1 or null"
+                    )
+            cap = int(cap)
+            if cap < 1:
+                raise InputError("max_tasks_per_robot", f"is {cap}; expected >= 1 or null")
+        if not isinstance(return_to_start, bool | np.bool_):
+            raise InputError("return_to_start", f"is {return_to_start!r}; expected true or false")
+        if not isinstance(name, str):
+            raise InputError("name", f"is {name!r}; expected a string")
+        n_a, n_t = len(r), len(t)
+        _check_cost_is_finite(r, t, n_t + (n_a if return_to_start else 0))
+        if n_a == 0 and n_t > 0:
+            raise InfeasibleInstanceError("robots", f"is empty but there are {n_t} tasks")
+        if cap is not None and n_a * cap < n_t:
+            raise InfeasibleInstanceError(
+                "max_tasks_per_robot",
+                f"is {cap}: {n_a} robots x {cap} = {n_a * cap} < {n_t} tasks, so no solution "
+                "exists",
+            )
+        for label, given in (("attributes", attributes), ("extra", extra)):
+            if given is not None and not isinstance(given, Mapping):
+                raise InputError(label, f"is {given!r:.60}; expected a mapping of names to values")
+        attrs: dict[str, NDArray[np.float64]] = {}
+        for key, val in (attributes or {}).items():
+            try:
+                a = np.array(val, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise InputError(key, f"is {val!r:.60}; expected {n_t} numbers") from None
+            if a.shape != (n_t,):
+                raise InputError(key, f"has shape {a.shape}; expected ({n_t},), one per task")
+            if not np.isfinite(a).all():
+                k = int(np.flatnonzero(~np.isfinite(a))[0])
+                raise InputError(key, f"entry {k} is {a[k]!r}; expected a finite number")
+            attrs[str(key)] = _readonly(a)
+        object.__setattr__(self, "robots", r)
+        object.__setattr__(self, "tasks", t)
+        object.__setattr__(self, "max_tasks_per_robot", cap)
+        object.__setattr__(self, "return_to_start", bool(return_to_start))
+        object.__setattr__(self, "name", name)
+        object.__setattr__(self, "attributes", attrs)
+        object.__setattr__(self, "extra", dict(extra or {}))
+
+    @property
+    def n_robots(self) -> int:
+        """``N_a``, the number of robots."""
+        return len(self.robots)
+
+    @property
+    def n_tasks(self) -> int:
+        """``N_t``, the number of tasks."""
+        return len(self.tasks)
+
+    @property
+    def cap(self) -> int:
+        """The effective cap: ``L_t``, or ``N_t`` when there is none (a robot may do everything)."""
+        return self.max_tasks_per_robot if self.max_tasks_per_robot is not None else self.n_tasks
+
+    @cached_property
+    def robot_task(self) -> NDArray[np.float64]:
+        """Distances from each robot's start to each task, ``(N_a, N_t)``: the paper's ``c``."""
+        _check_matrix_fits(self.n_robots, self.n_tasks, "robots")
+        return _checked(_dist(self.robots, self.tasks), "robot_task")
+
+    @cached_property
+    def task_task(self) -> NDArray[np.float64]:
+        """Distances between tasks, shape ``(N_t, N_t)``, zero on the diagonal."""
+        _check_matrix_fits(self.n_tasks, self.n_tasks, "tasks")
+        return _checked(_dist(self.tasks, self.tasks), "task_task")
+
+    @cached_property
+    def extent(self) -> float:
+        """The diagonal of the bounding box of every robot and task: the instance's length
+        scale, for tolerances that must not depend on the units (0 for fewer than 2 points)."""
+        pts = np.vstack([self.robots, self.tasks])
+        if len(pts) < 2:
+            return 0.0
+        span = pts.max(axis=0) - pts.min(axis=0)
+        return float(math.hypot(float(span[0]), float(span[1])))
+
+    def with_(self, **changes: Any) -> Instance:
+        """Return a copy with some fields replaced (validated again)."""
+        fields: dict[str, Any] = {
+            "robots": self.robots,
+            "tasks": self.tasks,
+            "max_tasks_per_robot": self.max_tasks_per_robot,
+            "return_to_start": self.return_to_start,
+            "name": self.name,
+            "attributes": self.attributes,
+            "extra": self.extra,
+        }
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise InputError(unknown[0], f"is not a field of Instance; expected some of "
+                                         f"{sorted(fields)}")
+        fields.update(changes)
+        return Instance(**fields)
+
+    def __repr__(self) -> str:
+        return (
+            f"Instance(name={self.name!r}, n_robots={self.n_robots}, n_tasks={self.n_tasks}, "
+            f"max_tasks_per_robot={self.max_tasks_per_robot}, "
+            f"return_to_start={self.return_to_start})"
+        )
+
+
+#: Head room below the float64 limit for the worst total cost: solvers and checks add, scale
+#: and compare costs (a relative tolerance, a gap), and none of that may overflow either.
+_COST_HEADROOM = 2.0**-10
+
+
+def _check_cost_is_finite(r: NDArray[np.float64], t: NDArray[np.float64], legs: int) -> None:
+    """Refuse coordinates on which some route set's total cost would overflow float64.
+
+    Every leg is at most the diagonal of the points' bounding box, and a route set has at most
+    ``legs`` of them (``N_t``, plus ``N_a`` closing legs when routes return), so ``legs *
+    diagonal`` bounds every total cost. Each leg can be finite while the sum is not: evaluate()
+    then raised OverflowError, or a method reported ``cost inf``.
+    """
+    if legs == 0 or len(r) + len(t) < 2:
+        return
+    pts = np.vstack([r, t])
+    with np.errstate(over="ignore"):
+        span = pts.max(axis=0) - pts.min(axis=0)  # inf when the difference itself overflows
+        diagonal = math.hypot(float(span[0]), float(span[1]))
+        worst = diagonal * legs
+    if not worst <= _FLOAT_MAX * _COST_HEADROOM:
+        size = f"{worst:.3g}" if math.isfinite(worst) else f"more than {_FLOAT_MAX:.3g}"
+        across = f"{diagonal:.3g}" if math.isfinite(diagonal) else f"more than {_FLOAT_MAX:.3g}"
+        raise InputError(
+            "tasks", f"with the robots, the coordinates span {across} (the bounding box's "
+                     f"diagonal), so a route set of {legs} legs could cost {size}, beyond what "
+                     f"float64 holds safely ({_FLOAT_MAX * _COST_HEADROOM:.3g}); rescale the "
+                     "coordinates")
+
+
+def _check_matrix_fits(n: int, m: int, field_name: str) -> None:
+    from mrta_opt.core.memory import check_fits
+
+    # _dist holds the (n, m, 2) differences and the (n, m) result at once: 24 bytes an entry
+    check_fits(24 * n * m, field_name, f"{n} x {m} distances: the matrix and its temporaries")
+
+
+def _dist(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    # hypot avoids the overflow of squaring large coordinates before the square root; an
+    # overflow in the difference itself is caught by _checked, so numpy's warning is muted
+    with np.errstate(over="ignore", invalid="ignore"):
+        diff = a[:, None, :] - b[None, :, :]
+        return np.hypot(diff[..., 0], diff[..., 1])
+
+
+def _checked(d: NDArray[np.float64], name: str) -> NDArray[np.float64]:
+    if not np.isfinite(d).all():
+        raise InputError(name, "has a non-finite distance; coordinates are too large")
+    return _readonly(d)
+
+
+def default_cap(n_tasks: int, n_robots: int) -> int:
+    """docs/PROBLEM.md's default ``L_t = ceil(1.5 * N_t / N_a)`` (at least 1)."""
+    if n_robots < 1:
+        raise InputError("robots", f"is {n_robots}; expected >= 1")
+    return max(1, math.ceil(1.5 * n_tasks / n_robots))

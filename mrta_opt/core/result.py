@@ -1,0 +1,120 @@
+"""What every method returns: a solution with its status, bound, times and history."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from mrta_opt.core.solution import Solution
+from mrta_opt.core.status import Status
+
+__all__ = ["Result"]
+
+
+@dataclass(frozen=True)
+class Result:
+    """The outcome of one solve.
+
+    Parameters
+    ----------
+    method
+        The registry name of the method (``"milp"``, ``"clustered-ga"``, ...).
+    status
+        One of :class:`~mrta_opt.core.status.Status`.
+    solution
+        The routes, or ``None`` when the status carries none.
+    cost, makespan
+        Filled in by the independent check (:func:`mrta_opt.core.solution.evaluate`), never by the
+        method itself; ``None`` until checked.
+    lower_bound
+        A proven lower bound on the routing optimum, where the method has one.
+    runtime_s
+        Wall-clock seconds of the whole solve.
+    seed
+        The seed the method was given.
+    stage_times
+        Seconds per stage, e.g. ``{"clustering": ..., "assigning": ..., "algorithm": ...}``.
+    history
+        ``(nfe, best_cost)`` pairs, best cost against the number of fitness evaluations.
+    info
+        Method-specific facts (MILP nodes and gap, targets reached, ...); JSON-serialisable.
+    checked
+        Whether the solution passed the independent feasibility and cost check.
+    """
+
+    method: str
+    status: Status
+    solution: Solution | None = None
+    cost: float | None = None
+    makespan: float | None = None
+    lower_bound: float | None = None
+    runtime_s: float = 0.0
+    seed: int | None = None
+    stage_times: Mapping[str, float] = field(default_factory=dict)
+    history: tuple[tuple[int, float], ...] = ()
+    info: Mapping[str, Any] = field(default_factory=dict)
+    checked: bool = False
+
+    @property
+    def gap(self) -> float | None:
+        """``(cost - lower_bound) / lower_bound``, the certified relative gap, when both exist."""
+        if self.cost is None or self.lower_bound is None:
+            return None
+        if self.lower_bound <= 0:
+            return 0.0 if math.isclose(self.cost, self.lower_bound, abs_tol=1e-9) else None
+        return max(0.0, (self.cost - self.lower_bound) / self.lower_bound)
+
+    def summary(self) -> str:
+        """One human-readable line."""
+        parts = [f"{self.method}: {self.status.value}"]
+        if self.cost is not None:
+            parts.append(f"cost {self.cost:.4f}")
+        if self.makespan is not None:
+            parts.append(f"makespan {self.makespan:.4f}")
+        if self.lower_bound is not None:
+            parts.append(f"bound {self.lower_bound:.4f}")
+        if self.gap is not None:
+            parts.append(f"gap {100 * self.gap:.3f}%")
+        parts.append(f"{self.runtime_s:.3f}s")
+        return ", ".join(parts)
+
+    def to_record(self) -> dict[str, Any]:
+        """A flat row for a pandas DataFrame."""
+        rec: dict[str, Any] = {
+            "method": self.method,
+            "status": self.status.value,
+            "cost": self.cost,
+            "makespan": self.makespan,
+            "lower_bound": self.lower_bound,
+            "gap": self.gap,
+            "runtime_s": self.runtime_s,
+            "seed": self.seed,
+            "checked": self.checked,
+        }
+        for k, v in self.stage_times.items():
+            rec[f"time_{k}_s"] = v
+        for k, v in self.info.items():
+            if isinstance(v, str | int | float | bool) or v is None:
+                rec[k] = v
+        return rec
+
+    def to_solution_dict(self, instance_name: str) -> dict[str, Any]:
+        """The solution file's content, per docs/PROBLEM.md."""
+        return {
+            "instance": instance_name,
+            "method": self.method,
+            "routes": self.solution.to_lists() if self.solution is not None else None,
+            "cost": self.cost,
+            "makespan": self.makespan,
+            "status": self.status.value,
+            "lower_bound": self.lower_bound,
+            "runtime_s": self.runtime_s,
+            "seed": self.seed,
+            "gap": self.gap,
+            "stage_times": dict(self.stage_times),
+            "checked": self.checked,
+            "info": dict(self.info),
+            "history": [list(h) for h in self.history],
+        }

@@ -1,6 +1,0 @@
-"""Genetic algorithms of the paper: one robot's route per cluster (section 3.3), and the
-non-clustering GA over the whole instance (section 4), sharing :mod:`.operators`."""
-
-from .clustered import GAParams as GAParams
-from .clustered import RouteGAResult as RouteGAResult
-from .clustered import solve_route as solve_route

@@ -1,0 +1,336 @@
+"""The paper's method: cluster the tasks, assign robots to clusters, then a GA per cluster.
+
+Three stages, timed as in the paper's Table 2:
+
+1. ``clustering``: :func:`mrta_opt.blocks.cluster.partition` splits the tasks into ``N_a`` clusters,
+   none larger than ``L_t``;
+2. ``assigning``: :func:`mrta_opt.blocks.assign.assign_robots` gives each robot one cluster
+   (distance to the cluster's nearest task, linear sum assignment);
+3. ``algorithm``: :func:`mrta_opt.blocks.ga.clustered.solve_route` orders each robot's tasks, the
+   clusters independently and, when worth it, in parallel.
+
+The decomposition (stages 1 and 2) is reusable on its own (:func:`decompose`) by any per-cluster
+solver. Each cluster's GA draws from its own stream, ``SeedSequence(seed).spawn(N_a)[cluster]``,
+so the result is the same whatever the number of workers and whatever order they finish in, as
+long as no wall-clock limit (``time_limit``) cuts a GA short.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mrta_opt.blocks.assign import assign_robots, robot_cluster_costs
+from mrta_opt.blocks.cluster import partition
+from mrta_opt.blocks.ga.clustered import GAParams, RouteGAResult, as_params, solve_route
+from mrta_opt.blocks.ga.termination import (
+    Criterion,
+    MaxIterations,
+    MaxRuntime,
+    MultipleCriteria,
+    NoImprovement,
+    default_rule,
+)
+from mrta_opt.core import interrupt
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.result import Result
+from mrta_opt.core.solution import Solution
+from mrta_opt.core.status import Status
+from mrta_opt.core.workers import check_n_jobs, n_workers
+
+__all__ = ["Decomposition", "decompose", "solve_clustered_ga"]
+
+#: Below this many tasks the GA stage runs in-process even when workers are allowed: starting or
+#: feeding a process pool costs more than the GAs themselves (case 5, 200 tasks, takes ~0.1 s).
+PARALLEL_MIN_TASKS = 1000
+
+_OPTIONS = ("n_init", "stop", "max_iterations", "no_improvement", "parallel_min_tasks")
+
+
+@dataclass(frozen=True, eq=False)
+class Decomposition:
+    """Tasks split into one cluster per robot (the paper's sections 3.1 and 3.2).
+
+    Attributes
+    ----------
+    labels
+        Cluster of each task, ``(N_t,)`` in ``[0, N_a)``.
+    cluster_of_robot
+        Cluster given to each robot, ``(N_a,)``, a permutation of ``0..N_a-1``.
+    tasks_of_robot
+        Per robot, the indices of its cluster's tasks, ascending.
+    clustering_s, assigning_s
+        Seconds spent in each stage.
+    """
+
+    labels: NDArray[np.int64]
+    cluster_of_robot: NDArray[np.int64]
+    tasks_of_robot: tuple[NDArray[np.int64], ...]
+    clustering_s: float
+    assigning_s: float
+
+    @property
+    def robot_of_cluster(self) -> NDArray[np.int64]:
+        """Inverse of :attr:`cluster_of_robot`."""
+        inv = np.empty_like(self.cluster_of_robot)
+        inv[self.cluster_of_robot] = np.arange(len(self.cluster_of_robot))
+        return inv
+
+
+def decompose(instance: Instance, seed: int = 0, *, n_init: int = 10) -> Decomposition:
+    """Partition ``instance``'s tasks into ``N_a`` capped clusters and assign one to each robot.
+
+    Parameters
+    ----------
+    instance
+        The problem; ``max_tasks_per_robot`` caps the cluster sizes.
+    seed
+        k-means ``random_state``.
+    n_init
+        k-means restarts.
+
+    Returns
+    -------
+    Decomposition
+
+    Examples
+    --------
+    >>> from mrta_opt import uniform
+    >>> d = decompose(uniform(20, 4, seed=0))
+    >>> sorted(int(t) for ts in d.tasks_of_robot for t in ts) == list(range(20))
+    True
+    """
+    k = instance.n_robots
+    t0 = time.perf_counter()
+    labels = partition(instance.tasks, k, cap=instance.max_tasks_per_robot, seed=seed,
+                       n_init=n_init)
+    t1 = time.perf_counter()
+    cost = robot_cluster_costs(instance.robots, instance.tasks, labels, k)
+    cluster_of_robot = assign_robots(cost)
+    t2 = time.perf_counter()
+    order = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[order], np.arange(k + 1))
+    by_cluster = [order[bounds[c] : bounds[c + 1]].astype(np.int64) for c in range(k)]
+    tasks_of_robot = tuple(by_cluster[int(c)] for c in cluster_of_robot)
+    return Decomposition(labels, cluster_of_robot, tasks_of_robot, t1 - t0, t2 - t1)
+
+
+def _route_job(
+    start: NDArray[np.float64],
+    points: NDArray[np.float64],
+    seed_seq: np.random.SeedSequence,
+    params: GAParams,
+    stop: Criterion,
+    closed: bool,
+    init: NDArray[np.int64] | None,
+) -> RouteGAResult:
+    return solve_route(start, points, np.random.default_rng(seed_seq), params=params, stop=stop,
+                       closed=closed, init=init)
+
+
+def _run_batch(jobs: Sequence[tuple[Any, ...]], stop_token: str | None = None
+               ) -> list[RouteGAResult]:
+    # in a worker process, a Ctrl-C of the parent arrives through the token
+    # (mrta_opt.core.interrupt)
+    with interrupt.watching(stop_token):
+        return [_route_job(*job) for job in jobs]
+
+
+def _chunks(items: list[Any], n: int) -> list[list[Any]]:
+    size = max(1, -(-len(items) // n))
+    return [items[i : i + size] for i in range(0, len(items), size)]
+
+
+
+
+def _executor_workers(executor: Any) -> int:
+    """Workers behind an executor, where it says (concurrent.futures, dask), else 1."""
+    n = getattr(executor, "_max_workers", None)
+    if isinstance(n, int) and n > 0:
+        return n
+    info = getattr(executor, "scheduler_info", None)
+    if callable(info):
+        try:
+            return max(1, len(info().get("workers", {})))
+        except Exception:  # a client that cannot answer still works, with fewer batches
+            return 1
+    return 1
+
+
+def _sum_history(runs: Sequence[RouteGAResult], limit: int = 1000) -> tuple[tuple[int, float], ...]:
+    """Total NFE and total best cost, generation by generation (a stopped GA keeps its last)."""
+    if not runs:
+        return ()
+    g = max(len(r.history_best) for r in runs)
+    nfe = np.zeros(g, dtype=np.int64)
+    best = np.zeros(g)
+    for r in runs:
+        n = len(r.history_best)
+        nfe[:n] += r.history_nfe
+        nfe[n:] += r.history_nfe[-1]
+        best[:n] += r.history_best
+        best[n:] += r.history_best[-1]
+    idx = np.unique(np.linspace(0, g - 1, min(g, limit)).round().astype(np.int64))
+    return tuple((int(nfe[i]), float(best[i])) for i in idx)
+
+
+def solve_clustered_ga(
+    instance: Instance,
+    *,
+    seed: int = 0,
+    time_limit: float | None = None,
+    n_jobs: int = 1,
+    warm_start: Solution | None = None,
+    executor: Any = None,
+    params: GAParams | Mapping[str, Any] | None = None,
+    **options: Any,
+) -> Result:
+    """Method ``clustered-ga``: k-means, OR-Tools assignment, then the paper's GA per cluster.
+
+    Parameters
+    ----------
+    instance
+        The problem.
+    seed
+        Seeds k-means and, through ``SeedSequence(seed).spawn(N_a)``, each cluster's GA.
+    time_limit
+        Seconds for the whole solve; the GA stage shares what clustering and assigning leave
+        (each cluster gets its share of the workers' time). With a limit, results may depend on
+        machine speed; without one they depend on ``seed`` only.
+    n_jobs
+        Worker processes for the GA stage (``-1``: all cores; 1: in-process). Instances with fewer
+        than ``parallel_min_tasks`` tasks run in-process anyway; the result is the same.
+    warm_start
+        A feasible solution; each cluster's GA starts with the cluster's tasks in the order the
+        warm start visits them.
+    executor
+        An object with ``submit(fn, *args)`` returning futures (a ``concurrent.futures``
+        executor, or a ``dask.distributed.Client``) to run the GA stage on instead of a local
+        pool; always used when given. A stop request reaches its workers through a file
+        (:func:`mrta_opt.core.interrupt.shared`), so workers on another machine run their GAs out.
+    params
+        :class:`~mrta_opt.blocks.ga.clustered.GAParams`, or a dict of its fields.
+    **options
+        ``n_init`` (k-means restarts, default 10); ``stop`` (a criterion replacing the default
+        calibrated polynomial rule); ``max_iterations`` and ``no_improvement`` (added to it);
+        ``parallel_min_tasks`` (default :data:`PARALLEL_MIN_TASKS`).
+
+    Returns
+    -------
+    Result
+        Status ``feasible``, ``stage_times`` with ``clustering``, ``assigning`` and ``algorithm``,
+        ``history`` the summed ``(nfe, best_cost)`` over the clusters, generation by generation.
+    """
+    t_start = time.perf_counter()
+    unknown = sorted(set(options) - set(_OPTIONS))
+    if unknown:
+        raise InputError("option", f"{unknown[0]!r} is not an option of clustered-ga; expected "
+                         f"one of {list(_OPTIONS)}")
+    prm = as_params(params)
+    n_init = options.get("n_init", 10)
+    min_tasks = options.get("parallel_min_tasks", PARALLEL_MIN_TASKS)
+    if isinstance(min_tasks, bool) or not isinstance(min_tasks, int) or min_tasks < 0:
+        raise InputError("parallel_min_tasks", f"is {min_tasks!r}; expected a whole number >= 0")
+    check_n_jobs(n_jobs)
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise InputError("executor", f"is {executor!r:.60}; expected an object with submit()")
+
+    stop_given = options.get("stop")
+    if stop_given is not None:
+        if not callable(stop_given):
+            raise InputError("stop", f"is {stop_given!r:.60}; expected a stopping criterion")
+        base: Criterion = stop_given
+        rule_source = "option stop"
+    else:
+        base, rule_source = default_rule()
+    crits: list[Criterion] = [base]
+    if options.get("max_iterations") is not None:
+        crits.append(MaxIterations(options["max_iterations"]))
+    if options.get("no_improvement") is not None:
+        crits.append(NoImprovement(options["no_improvement"]))
+
+    dec = decompose(instance, seed, n_init=n_init)
+
+    t_alg = time.perf_counter()
+    n_a = instance.n_robots
+    streams = np.random.SeedSequence(seed).spawn(n_a)
+    rank = None
+    if warm_start is not None:
+        rank = np.empty(instance.n_tasks, dtype=np.int64)
+        flat = [t for r in warm_start.routes for t in r]
+        rank[flat] = np.arange(len(flat))
+    nonempty = [i for i in range(n_a) if len(dec.tasks_of_robot[i])]
+    use_pool = executor is not None or (n_jobs != 1 and instance.n_tasks >= min_tasks)
+    if executor is not None:
+        workers = _executor_workers(executor)
+    else:
+        workers = n_workers(n_jobs) if use_pool else 1
+    if time_limit is not None:
+        left = time_limit - (t_alg - t_start)
+        share = max(left, 1e-3) * min(workers, max(1, len(nonempty))) / max(1, len(nonempty))
+        crits.append(MaxRuntime(share))
+    stop: Criterion = crits[0] if len(crits) == 1 else MultipleCriteria(tuple(crits))
+
+    jobs = []
+    for i in nonempty:
+        ts = dec.tasks_of_robot[i]
+        init = np.argsort(rank[ts], kind="stable") if rank is not None else None
+        jobs.append((instance.robots[i], instance.tasks[ts], streams[int(dec.cluster_of_robot[i])],
+                     prm, stop, instance.return_to_start, init))
+
+    if executor is not None:
+        with interrupt.shared() as token:
+            futures = [executor.submit(_run_batch, b, token) for b in _chunks(jobs, 4 * workers)]
+            runs = [r for f in futures for r in f.result()]
+        backend = type(executor).__name__
+    elif use_pool:
+        from joblib import Parallel, delayed
+
+        batches = _chunks(jobs, 4 * workers)
+        # n_workers, not n_jobs: never more processes than cores (joblib would start n_jobs)
+        with interrupt.shared() as token:
+            out = Parallel(n_jobs=workers, backend="loky")(delayed(_run_batch)(b, token)
+                                                           for b in batches)
+        runs = [r for b in out for r in b]
+        backend = "loky"
+    else:
+        runs = _run_batch(jobs)
+        backend = "serial"
+    t_end = time.perf_counter()
+
+    routes: list[list[int]] = [[] for _ in range(n_a)]
+    for i, run in zip(nonempty, runs, strict=True):
+        routes[i] = dec.tasks_of_robot[i][run.order].tolist()
+    sizes = [len(t) for t in dec.tasks_of_robot]
+    iters = [r.iterations for r in runs]
+    info = {
+        "n_clusters": n_a,
+        "nonempty_clusters": len(nonempty),
+        "max_cluster_size": max(sizes, default=0),
+        "min_cluster_size": min(sizes, default=0),
+        "ga_iterations_total": int(sum(iters)),
+        "ga_iterations_max": int(max(iters, default=0)),
+        "nfe": int(sum(r.nfe for r in runs)),
+        "backend": backend,
+        "termination": rule_source,
+        "stopped_by_time": any(r.stopped_by == "MaxRuntime" for r in runs),
+        "population": prm.population,
+    }
+    return Result(
+        method="clustered-ga",
+        status=Status.FEASIBLE,
+        solution=Solution(routes),
+        runtime_s=time.perf_counter() - t_start,
+        seed=seed,
+        stage_times={"clustering": dec.clustering_s, "assigning": dec.assigning_s,
+                     "algorithm": t_end - t_alg},
+        history=_sum_history(runs),
+        info=info,
+    )
+

@@ -1,0 +1,542 @@
+"""The non-clustering GA of the paper's section 4, and the speedup experiment of Tables 2 and 3.
+
+Chromosome (Fig. 2): two parts. ``CA`` holds ``N_a`` counts, ``CA_i`` tasks for robot ``i``, each
+in ``[0, L_t]`` and summing to ``N_t``. ``CT`` is a permutation of all ``N_t`` tasks, cut into
+consecutive runs of lengths ``CA_1, CA_2, ...``: robot ``i`` visits its run in order. Fitness is
+the total route length (min-sum, docs/PROBLEM.md).
+
+Each crossover and each mutation acts on one part only, on ``CA`` with a fixed probability
+``ca_probability`` and on ``CT`` otherwise; the other part is copied from the (first) parent.
+
+* ``CT`` uses the operators of the clustered GA: PMX, swap / reversion / insertion.
+* ``CA`` crossover is a one-point crossover followed by a repair that restores the sum:
+  ``child = a[:c] ++ b[c:]`` keeps every entry in ``[0, L_t]`` (each comes from a parent); while
+  ``sum(child) > N_t`` a random robot with ``child_i > 0`` gives up one task, while
+  ``sum(child) < N_t`` a random robot with ``child_i < L_t`` takes one. Each step keeps the bounds
+  and moves the sum one unit towards ``N_t``, which ``N_a * L_t >= N_t`` makes reachable.
+* ``CA`` mutation moves one task from a random robot with ``CA_i > 0`` to a random other robot
+  with ``CA_j < L_t``, or swaps two robots' counts; both keep sum and bounds.
+
+Selection (tournament), replacement (elitist, distinct costs first) and the stopping criteria are
+the clustered GA's (:mod:`.clustered`, :mod:`.termination`); in addition the run can stop when
+the best cost reaches a target (the paper ran this GA until it matched the clustered GA's cost),
+with a time cap, and the result says whether the target was reached.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from mrta_opt.blocks.ga.clustered import GAParams, _survivors, as_params
+from mrta_opt.blocks.ga.operators import mutate, pmx_cut, tournament, two_points
+from mrta_opt.blocks.ga.termination import (
+    Criterion,
+    MaxIterations,
+    MaxRuntime,
+    MultipleCriteria,
+    NoImprovement,
+    Pace,
+    StopState,
+    default_rule,
+    fired,
+    safe_steps,
+)
+from mrta_opt.core import interrupt
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.result import Result
+from mrta_opt.core.solution import Solution
+from mrta_opt.core.status import Status
+
+__all__ = [
+    "ca_crossover",
+    "ca_mutation",
+    "decode",
+    "random_counts",
+    "solve_ga",
+    "speedup_experiment",
+    "total_cost",
+]
+
+_OPTIONS = ("target", "stop", "max_iterations", "no_improvement", "ca_probability",
+            "restart_after")
+
+#: Defaults of this GA: more mutants than the clustered GA, since one population searches the
+#: whole instance (measured on Table 1 cases 1-2: the clustered defaults stall far above the
+#: clustered GA's cost); no iteration ceiling of its own, the criteria bound the run.
+NC_PARAMS = GAParams(population=60, mutation_rate=2.0, max_iterations=10**9)
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def _pick(mask: NDArray[np.bool_], rng: np.random.Generator) -> int:
+    """A uniformly random index where ``mask`` is true (one must be)."""
+    n = 0
+    for v in mask:
+        if v:
+            n += 1
+    r = rng.integers(0, n)
+    for i in range(mask.shape[0]):
+        if mask[i]:
+            if r == 0:
+                return i
+            r -= 1
+    return -1
+
+
+@_jit
+def _repair_sum(child: NDArray[np.int64], total: int, cap: int, rng: np.random.Generator) -> None:
+    s = 0
+    for v in child:
+        s += v
+    while s > total:
+        i = _pick(child > 0, rng)
+        child[i] -= 1
+        s -= 1
+    while s < total:
+        i = _pick(child < cap, rng)
+        child[i] += 1
+        s += 1
+
+
+@_jit
+def ca_crossover(
+    a: NDArray[np.int64], b: NDArray[np.int64], cap: int, rng: np.random.Generator
+) -> NDArray[np.int64]:
+    """One-point crossover of two count vectors, repaired to the parents' sum within ``[0, cap]``.
+
+    The cut ``c`` is uniform in ``1..N_a-1``; see the module docstring for the repair.
+    """
+    n = a.shape[0]
+    child = a.copy()
+    if n >= 2:
+        c = rng.integers(1, n)
+        child[c:] = b[c:]
+    total = 0
+    for v in a:
+        total += v
+    _repair_sum(child, total, cap, rng)
+    return child
+
+
+@_jit
+def ca_mutation(a: NDArray[np.int64], cap: int, rng: np.random.Generator) -> NDArray[np.int64]:
+    """Move one task between two robots (within ``[0, cap]``), or swap two robots' counts."""
+    n = a.shape[0]
+    child = a.copy()
+    if n < 2:
+        return child
+    if rng.random() < 0.5:
+        i, j = two_points(n, rng)
+        child[i], child[j] = a[j], a[i]
+        return child
+    donors = child > 0
+    if not donors.any():  # no tasks at all: nothing to move
+        return child
+    i = _pick(donors, rng)
+    takers = child < cap
+    takers[i] = False
+    if not takers.any():
+        return child
+    j = _pick(takers, rng)
+    child[i] -= 1
+    child[j] += 1
+    return child
+
+
+@_jit
+def random_counts(
+    n_robots: int, n_tasks: int, cap: int, rng: np.random.Generator
+) -> NDArray[np.int64]:
+    """Counts from dealing the tasks one by one to uniformly random robots below the cap."""
+    out = np.zeros(n_robots, dtype=np.int64)
+    _repair_sum(out, n_tasks, cap, rng)
+    return out
+
+
+@_jit
+def total_cost(
+    ca: NDArray[np.int64],
+    ct: NDArray[np.int64],
+    robots: NDArray[np.float64],
+    tasks: NDArray[np.float64],
+    closed: bool,
+) -> float:
+    """Sum of the route lengths the chromosome ``(ca, ct)`` decodes to (from coordinates)."""
+    total = 0.0
+    pos = 0
+    for i in range(ca.shape[0]):
+        n = ca[i]
+        if n == 0:
+            continue
+        x, y = robots[i, 0], robots[i, 1]
+        for k in range(pos, pos + n):
+            t = ct[k]
+            tx, ty = tasks[t, 0], tasks[t, 1]
+            total += math.hypot(tx - x, ty - y)
+            x, y = tx, ty
+        if closed:
+            total += math.hypot(robots[i, 0] - x, robots[i, 1] - y)
+        pos += n
+    return total
+
+
+def decode(ca: NDArray[np.int64], ct: NDArray[np.int64]) -> list[list[int]]:
+    """Routes from a chromosome: robot ``i`` gets ``ct[s_i : s_i + ca[i]]``, ``s_i = sum(ca[:i])``.
+
+    Examples
+    --------
+    >>> decode(np.array([2, 0, 1]), np.array([2, 0, 1]))
+    [[2, 0], [], [1]]
+    """
+    ends = np.cumsum(ca)
+    starts = ends - ca
+    return [ct[s:e].tolist() for s, e in zip(starts, ends, strict=True)]
+
+
+@_jit
+def _generations(
+    ca_pop: NDArray[np.int64],
+    ct_pop: NDArray[np.int64],
+    fit: NDArray[np.float64],
+    robots: NDArray[np.float64],
+    tasks: NDArray[np.float64],
+    cap: int,
+    closed: bool,
+    rng: np.random.Generator,
+    n_gen: int,
+    n_children: int,
+    n_mutants: int,
+    tsize: int,
+    w_swap: float,
+    w_rev: float,
+    p_ca: float,
+    target: float,
+    best_out: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], int]:
+    """Up to ``n_gen`` generations, fewer if the best cost reaches ``target``; returns how many."""
+    npop, n_a = ca_pop.shape
+    n_t = ct_pop.shape[1]
+    total = npop + n_children + n_mutants
+    all_ca = np.empty((total, n_a), dtype=np.int64)
+    all_ct = np.empty((total, n_t), dtype=np.int64)
+    allfit = np.empty(total)
+    done = 0
+    for g in range(n_gen):
+        all_ca[:npop] = ca_pop
+        all_ct[:npop] = ct_pop
+        allfit[:npop] = fit
+        k = npop
+        for _ in range(n_children // 2):
+            i = tournament(fit, tsize, rng)
+            j = tournament(fit, tsize, rng)
+            if rng.random() < p_ca:
+                all_ca[k] = ca_crossover(ca_pop[i], ca_pop[j], cap, rng)
+                all_ca[k + 1] = ca_crossover(ca_pop[j], ca_pop[i], cap, rng)
+                all_ct[k] = ct_pop[i]
+                all_ct[k + 1] = ct_pop[j]
+            else:
+                a, b = two_points(n_t + 1, rng)
+                all_ct[k] = pmx_cut(ct_pop[i], ct_pop[j], a, b)
+                all_ct[k + 1] = pmx_cut(ct_pop[j], ct_pop[i], a, b)
+                all_ca[k] = ca_pop[i]
+                all_ca[k + 1] = ca_pop[j]
+            allfit[k] = total_cost(all_ca[k], all_ct[k], robots, tasks, closed)
+            allfit[k + 1] = total_cost(all_ca[k + 1], all_ct[k + 1], robots, tasks, closed)
+            k += 2
+        for _ in range(n_mutants):
+            i = tournament(fit, tsize, rng)
+            if rng.random() < p_ca:
+                all_ca[k] = ca_mutation(ca_pop[i], cap, rng)
+                all_ct[k] = ct_pop[i]
+            else:
+                all_ct[k] = mutate(ct_pop[i], rng, w_swap, w_rev)
+                all_ca[k] = ca_pop[i]
+            allfit[k] = total_cost(all_ca[k], all_ct[k], robots, tasks, closed)
+            k += 1
+        keep = _survivors(allfit, npop)
+        ca_pop = all_ca[keep]
+        ct_pop = all_ct[keep]
+        fit = allfit[keep]
+        best_out[g] = fit[0]
+        done = g + 1
+        if fit[0] <= target:
+            break
+    return ca_pop, ct_pop, fit, done
+
+
+@_jit
+def _initial(
+    npop: int, n_a: int, n_t: int, cap: int, rng: np.random.Generator
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    ca = np.empty((npop, n_a), dtype=np.int64)
+    ct = np.empty((npop, n_t), dtype=np.int64)
+    for p in range(npop):
+        ca[p] = random_counts(n_a, n_t, cap, rng)
+        ct[p] = rng.permutation(n_t)
+    return ca, ct
+
+
+def _split_target(crit: Criterion) -> tuple[float, list[Criterion]]:
+    """Pull target-cost criteria out (the compiled loop checks those), keep the rest."""
+    from mrta_opt.blocks.ga.termination import TargetCost
+
+    if isinstance(crit, TargetCost):
+        return crit.target, []
+    if isinstance(crit, MultipleCriteria):
+        target, rest = math.inf, []
+        for c in crit.criteria:
+            t, r = _split_target(c)
+            target = min(target, t)
+            rest.extend(r)
+        return target, rest
+    return math.inf, [crit]
+
+
+def solve_ga(
+    instance: Instance,
+    *,
+    seed: int = 0,
+    time_limit: float | None = None,
+    n_jobs: int = 1,
+    warm_start: Solution | None = None,
+    params: GAParams | Mapping[str, Any] | None = None,
+    **options: Any,
+) -> Result:
+    """Method ``ga``: the paper's non-clustering GA over the whole instance.
+
+    Parameters
+    ----------
+    instance
+        The problem.
+    seed
+        Seeds the run's only generator.
+    time_limit
+        Seconds; a cap on the GA (checked every few generations).
+    n_jobs
+        Unused (one population evolves in one process); accepted for the common signature.
+    warm_start
+        A feasible solution placed in the initial population.
+    params
+        :class:`~mrta_opt.blocks.ga.clustered.GAParams`, or a dict of its fields; default
+        :data:`NC_PARAMS`.
+    **options
+        ``target``: stop once the best cost is at most this; ``stop``: a criterion replacing the
+        default (the calibrated polynomial in ``N_t``, which the target replaces when given);
+        ``max_iterations``, ``no_improvement``: added criteria; ``ca_probability`` (default 0.2):
+        the chance that a crossover or mutation acts on ``CA`` rather than ``CT``;
+        ``restart_after`` (default ``None``, the paper's GA): after this many generations without
+        the current population improving, draw a fresh random population (the run's best is
+        kept aside), a multi-start remedy for the stagnation this GA shows on Table 1 cases.
+
+    Returns
+    -------
+    Result
+        Status ``feasible``; ``info`` holds ``target``, ``target_reached``, ``stopped_by``,
+        ``iterations`` and ``nfe``; ``history`` the ``(nfe, best_cost)`` curve (Fig. 6).
+    """
+    t0 = time.perf_counter()
+    unknown = sorted(set(options) - set(_OPTIONS))
+    if unknown:
+        raise InputError("option", f"{unknown[0]!r} is not an option of ga; expected one of "
+                         f"{list(_OPTIONS)}")
+    prm = NC_PARAMS if params is None else as_params(params)
+    p_ca = options.get("ca_probability", 0.2)
+    if isinstance(p_ca, bool) or not isinstance(p_ca, int | float) or not 0 <= p_ca <= 1:
+        raise InputError("ca_probability", f"is {p_ca!r}; expected a number in [0, 1]")
+    restart_after = options.get("restart_after")
+    if restart_after is not None and (isinstance(restart_after, bool)
+                                      or not isinstance(restart_after, int) or restart_after < 1):
+        raise InputError("restart_after", f"is {restart_after!r}; expected a whole number >= 1")
+    target = options.get("target")
+    if target is not None and (isinstance(target, bool) or not isinstance(target, int | float)
+                               or not math.isfinite(target)):
+        raise InputError("target", f"is {target!r}; expected a finite number")
+    n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
+
+    crits: list[Criterion] = []
+    rule_source = ""
+    if options.get("stop") is not None:
+        if not callable(options["stop"]):
+            raise InputError("stop", f"is {options['stop']!r:.60}; expected a criterion")
+        t_stop, rest = _split_target(options["stop"])
+        crits.extend(rest)
+        target = t_stop if target is None else min(target, t_stop)
+        rule_source = "option stop"
+    elif target is None:
+        rule, rule_source = default_rule()
+        crits.append(rule)
+    if options.get("max_iterations") is not None:
+        crits.append(MaxIterations(options["max_iterations"]))
+    if options.get("no_improvement") is not None:
+        crits.append(NoImprovement(options["no_improvement"]))
+    if time_limit is not None:
+        crits.append(MaxRuntime(float(time_limit)))
+    crit: Criterion = MultipleCriteria(tuple(crits)) if crits else MaxIterations(prm.max_iterations)
+    # the target is an evaluate() cost (math.fsum over coordinates); the GA sums in compiled code,
+    # so the same route set can differ in the last bits: allow TargetCost's relative 1e-9
+    goal = float(target) + 1e-9 * abs(float(target)) if target is not None else -math.inf
+
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    npop = prm.population
+    ca_pop, ct_pop = _initial(npop, n_a, n_t, cap, rng)
+    if warm_start is not None:
+        ca_pop[0] = [len(r) for r in warm_start.routes]
+        ct_pop[0] = [t for r in warm_start.routes for t in r]
+    robots = np.ascontiguousarray(instance.robots)
+    tasks = np.ascontiguousarray(instance.tasks)
+    closed = instance.return_to_start
+    fit = np.array([total_cost(ca_pop[p], ct_pop[p], robots, tasks, closed) for p in range(npop)])
+    order = np.argsort(fit, kind="mergesort")
+    ca_pop, ct_pop, fit = ca_pop[order], ct_pop[order], fit[order]
+    per_gen = prm.n_children + prm.n_mutants
+    w_swap, w_rev = prm.mutation_probs
+    best = float(fit[0])
+    best_ca, best_ct = ca_pop[0].copy(), ct_pop[0].copy()
+    hist = [np.array([best])]
+    hist_nfe = [np.array([npop], dtype=np.int64)]
+    it, last_imp, stopped_by = 0, 0, "max_iterations"
+    # the current population's own progress, for restarts; best/last_imp are over the whole run
+    epoch_best, epoch_imp, restarts = best, 0, 0
+    pace = Pace()
+    while it < prm.max_iterations:
+        if best <= goal:
+            stopped_by = "TargetCost"
+            break
+        if interrupt.requested():
+            stopped_by = "interrupted"  # best_ca/best_ct always hold a complete chromosome
+            break
+        state = StopState(it, npop * (1 + restarts) + it * per_gen, best,
+                          time.perf_counter() - t0, it - last_imp, n_t)
+        if it > 0 and crit(state):
+            stopped_by = fired(crit, state) or type(crit).__name__
+            break
+        if restart_after is not None and it - epoch_imp >= restart_after:
+            ca_pop, ct_pop = _initial(npop, n_a, n_t, cap, rng)
+            fit = np.array([total_cost(ca_pop[p], ct_pop[p], robots, tasks, closed)
+                            for p in range(npop)])
+            order = np.argsort(fit, kind="mergesort")
+            ca_pop, ct_pop, fit = ca_pop[order], ct_pop[order], fit[order]
+            epoch_best, epoch_imp = float(fit[0]), it
+            restarts += 1
+        steps = min(safe_steps(crit, state), prm.max_iterations - it)
+        if restart_after is not None:
+            steps = max(1, min(steps, restart_after - (it - epoch_imp)))
+        steps = pace.limit(steps)
+        out = np.empty(steps)
+        t_call = time.perf_counter()
+        with interrupt.restore_ctrl_c():
+            ca_pop, ct_pop, fit, done = _generations(
+                ca_pop, ct_pop, fit, robots, tasks, cap, closed, rng, steps, prm.n_children,
+                prm.n_mutants, prm.tournament_size, w_swap, w_rev, float(p_ca), goal, out)
+        pace.took(done, time.perf_counter() - t_call)
+        out = out[:done]
+        better = np.flatnonzero(np.diff(out, prepend=epoch_best) < 0)
+        if better.size:
+            epoch_imp = it + 1 + int(better[-1])
+            epoch_best = float(out[-1])
+        run_best = np.minimum.accumulate(np.concatenate([[best], out]))[1:]
+        gained = np.flatnonzero(np.diff(run_best, prepend=best) < 0)
+        if gained.size:
+            last_imp = it + 1 + int(gained[-1])
+            best = float(run_best[-1])
+            best_ca, best_ct = ca_pop[0].copy(), ct_pop[0].copy()
+        # every restart evaluates a fresh population of npop
+        hist_nfe.append(npop * (1 + restarts) + per_gen * np.arange(it + 1, it + done + 1,
+                                                                    dtype=np.int64))
+        it += done
+        hist.append(run_best)
+    if best <= goal:
+        stopped_by = "TargetCost"
+    hb = np.concatenate(hist)
+    hn = np.concatenate(hist_nfe)
+    idx = np.unique(np.linspace(0, len(hb) - 1, min(len(hb), 1000)).round().astype(np.int64))
+    routes = decode(best_ca, best_ct)
+    info = {
+        "target": None if target is None else float(target),
+        "target_reached": None if target is None else bool(best <= goal),
+        "stopped_by": stopped_by,
+        "iterations": int(it),
+        "last_improvement": int(last_imp),
+        "nfe": int(npop * (1 + restarts) + it * per_gen),
+        "ca_probability": float(p_ca),
+        "restart_after": restart_after,
+        "restarts": restarts,
+        "population": prm.population,
+        "termination": rule_source or "target/limits",
+        "time_limit": time_limit,
+    }
+    return Result(method="ga", status=Status.FEASIBLE, solution=Solution(routes),
+                  runtime_s=time.perf_counter() - t0, seed=seed,
+                  stage_times={"algorithm": time.perf_counter() - t0},
+                  history=tuple((int(hn[i]), float(hb[i])) for i in idx), info=info)
+
+
+def speedup_experiment(
+    instance: Instance,
+    seed: int = 0,
+    *,
+    cap_s: float = 60.0,
+    n_jobs: int = 1,
+    params: GAParams | Mapping[str, Any] | None = None,
+    ga_params: GAParams | Mapping[str, Any] | None = None,
+    restart_after: int | None = 300,
+) -> dict[str, Any]:
+    """The paper's Tables 2-3 experiment on one instance: clustered GA, then the GA to its cost.
+
+    Both run in this process, one after the other, through :func:`mrta_opt.solve` (so
+    both answers pass the independent check). The non-clustering GA stops when its best cost
+    reaches the clustered GA's cost, or after ``cap_s`` seconds. ``params`` go to the clustered
+    GA, ``ga_params`` and ``restart_after`` to the non-clustering one (defaults
+    :data:`NC_PARAMS` and restarts after 300 stagnant generations: without them this GA
+    stalls for good a few per cent above the clustered cost and never reaches the target, so
+    the experiment would only measure the cap; ``restart_after=None`` runs the plain GA).
+
+    Returns
+    -------
+    dict
+        ``clustered_cost``, ``clustered_time_s`` (its whole runtime), the three stage times,
+        ``ga_cost``, ``ga_time_s``, ``target_reached``, ``speedup`` = ``ga_time_s /
+        clustered_time_s`` (a lower bound on the true ratio when the target was not reached:
+        ``speedup_is_lower_bound``), ``cap_s``, NFE of both, instance name and seed.
+    """
+    from mrta_opt.methods.registry import solve
+
+    if not (isinstance(cap_s, int | float) and math.isfinite(cap_s) and cap_s > 0):
+        raise InputError("cap_s", f"is {cap_s!r}; expected a positive number of seconds")
+    rc = solve(instance, "clustered-ga", seed=seed, n_jobs=n_jobs, params=params)
+    assert rc.cost is not None
+    rg = solve(instance, "ga", seed=seed, time_limit=float(cap_s), params=ga_params,
+               target=rc.cost, restart_after=restart_after)
+    assert rg.cost is not None
+    reached = bool(rg.info.get("target_reached"))
+    return {
+        "instance": instance.name,
+        "n_tasks": instance.n_tasks,
+        "n_robots": instance.n_robots,
+        "seed": seed,
+        "clustered_cost": rc.cost,
+        "clustered_time_s": rc.runtime_s,
+        "clustering_s": rc.stage_times.get("clustering"),
+        "assigning_s": rc.stage_times.get("assigning"),
+        "algorithm_s": rc.stage_times.get("algorithm"),
+        "clustered_nfe": rc.info.get("nfe"),
+        "ga_cost": rg.cost,
+        "ga_time_s": rg.runtime_s,
+        "ga_nfe": rg.info.get("nfe"),
+        "ga_iterations": rg.info.get("iterations"),
+        "ga_restarts": rg.info.get("restarts"),
+        "target_reached": reached,
+        "speedup": rg.runtime_s / rc.runtime_s if rc.runtime_s > 0 else math.inf,
+        "speedup_is_lower_bound": not reached,
+        "cap_s": float(cap_s),
+        "cost_ratio": rg.cost / rc.cost if rc.cost > 0 else math.nan,
+    }

@@ -1,0 +1,197 @@
+"""The registered methods ``mmp`` and ``clustered-mmp`` (the paper's sections 5.1 and 5.2).
+
+``mmp`` dispatches the whole team with the learned weights
+(:func:`mrta_opt.blocks.imitation.dispatch.plan`). ``clustered-mmp`` first partitions the
+buildings into one cluster per robot with the pipeline's k-means
+(:func:`mrta_opt.blocks.cluster.partition`, capacity-aware when the instance has a cap), gives
+the clusters to the robots by the pipeline's linear assignment
+(:func:`mrta_opt.blocks.assign.robot_cluster_costs`,
+:func:`mrta_opt.blocks.assign.assign_robots`), and then lets every robot serve its own cluster in
+greedy priority order; the robots never compete, so they are advanced in lockstep in one batched
+loop (:func:`mrta_opt.blocks.imitation.dispatch.plan_partitioned`).
+
+On purpose (docs/MMP.md section 5): the robot-to-cluster cost is the pipeline's
+(distance from the robot to the nearest task of the cluster), not the distance to the centroid,
+so clustered MMP and clustered GA share one partition-and-assign stage, as the paper says
+("clustering time and assigning time are identical to GA with clustering").
+
+Both load the weights from ``models/mmp_weights.json`` unless given ``weights=[...]`` or
+``model=PATH``; if the default file is missing they train the default weights in memory (a
+fraction of a second, deterministic) and say so in ``info["weights_source"]``.
+
+Both return ordinary :class:`~mrta_opt.core.result.Result` objects whose routes pass
+:func:`~mrta_opt.core.solution.evaluate`. ``info`` carries the Table 4/5 quantities in the fire time
+model: bid evaluations, decision rounds, average profit per robot, value remaining and the
+mission makespan (seconds; ``Result.makespan`` is the longest route in metres, as for every
+method). The dispatcher needs no time limit (it is a few milliseconds), has no parallel workers
+and takes no warm start (:func:`mrta_opt.solve` refuses one), so ``time_limit``, ``n_jobs``
+and ``warm_start`` are in the signature only to keep it common to every method.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mrta_opt.blocks.imitation.dispatch import Plan, plan, plan_partitioned
+from mrta_opt.blocks.imitation.features import check_weights
+from mrta_opt.blocks.imitation.mission import mission_metrics
+from mrta_opt.blocks.imitation.weights import DEFAULT_WEIGHTS_PATH, load_weights
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.result import Result
+from mrta_opt.core.solution import Solution
+from mrta_opt.core.status import Status
+
+__all__ = ["cluster_owner", "resolve_weights", "solve_clustered_mmp", "solve_mmp"]
+
+_OPTIONS = frozenset({"weights", "model"})
+
+
+def resolve_weights(options: dict[str, Any]) -> tuple[NDArray[np.float64], str]:
+    """The weights a solve uses, and where they came from.
+
+    ``weights`` (a list of numbers) wins, then ``model`` (a weights file), then the default file
+    :data:`~.weights.DEFAULT_WEIGHTS_PATH`, then default training in memory.
+    """
+    unknown = sorted(set(options) - _OPTIONS)
+    if unknown:
+        raise InputError("option", f"{unknown[0]!r} is not an option of the MMP methods; "
+                                   f"expected one of {sorted(_OPTIONS)}")
+    if options.get("weights") is not None:
+        if options.get("model") is not None:
+            raise InputError("option", "give 'weights' or 'model', not both")
+        return check_weights(options["weights"], "weights"), "option weights"
+    if options.get("model") is not None:
+        learned = load_weights(options["model"])
+        return learned.weights, learned.source
+    if DEFAULT_WEIGHTS_PATH.exists():
+        learned = load_weights(DEFAULT_WEIGHTS_PATH)
+        # the project-relative name, so reports carry no machine path
+        return learned.weights, "models/mmp_weights.json"
+    from mrta_opt.blocks.imitation.train import train
+
+    _, learned = train()
+    return learned.weights, "trained in memory (no models/mmp_weights.json)"
+
+
+def _info(instance: Instance, p: Plan, solution: Solution, w: NDArray[np.float64],
+          source: str) -> dict[str, Any]:
+    m = mission_metrics(instance, solution)
+    return {
+        "bid_evaluations": p.bids,
+        "decision_rounds": p.steps,
+        "average_profit_per_robot": m.average_profit_per_robot,
+        "value_remaining": m.value_remaining,
+        "fire_makespan_s": m.makespan,
+        "travel": m.travel,
+        "weights": [float(x) for x in w],
+        "weights_source": source,
+    }
+
+
+def solve_mmp(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
+              n_jobs: int = 1, warm_start: Solution | None = None, **options: Any) -> Result:
+    """Method ``mmp``: the learned greedy dispatcher on the whole team.
+
+    Parameters
+    ----------
+    instance
+        A fire instance (per-task ``size`` and ``health``).
+    seed
+        Unused: the dispatcher is deterministic.
+    time_limit, n_jobs, warm_start
+        Accepted and unused (see the module docstring).
+    **options
+        ``weights=[w_dist, w_size, w_health]`` or ``model=PATH``.
+
+    Returns
+    -------
+    Result
+        Status ``feasible``; ``stage_times`` ``{"weights", "dispatch"}``.
+    """
+    t0 = time.perf_counter()
+    w, source = resolve_weights(options)
+    t1 = time.perf_counter()
+    p = plan(instance, w)
+    t2 = time.perf_counter()
+    if p.unassigned.size:  # cannot happen: N_a * cap >= N_t is checked by Instance
+        raise RuntimeError(f"mmp left tasks {p.unassigned[:5].tolist()} unassigned")
+    sol = p.solution()
+    return Result(
+        "mmp", Status.FEASIBLE, sol, runtime_s=time.perf_counter() - t0, seed=seed,
+        stage_times={"weights": t1 - t0, "dispatch": t2 - t1},
+        info=_info(instance, p, sol, w, source),
+    )
+
+
+def cluster_owner(instance: Instance, seed: int = 0) -> tuple[NDArray[np.int64], dict[str, float]]:
+    """The robot owning each task after clustering and assignment, and the stage times.
+
+    ``k = min(N_a, N_t)`` clusters (one per robot; fewer when there are fewer tasks than
+    robots), capped at the instance's ``max_tasks_per_robot``.
+    """
+    from mrta_opt.blocks.assign import assign_robots, robot_cluster_costs
+    from mrta_opt.blocks.cluster import partition
+
+    n_a, n_t = instance.n_robots, instance.n_tasks
+    k = max(1, min(n_a, n_t))
+    t0 = time.perf_counter()
+    labels = partition(instance.tasks, k, cap=instance.max_tasks_per_robot, seed=seed)
+    t1 = time.perf_counter()
+    cost = robot_cluster_costs(instance.robots, instance.tasks, labels, k)
+    cluster_of_robot = np.asarray(assign_robots(cost), dtype=np.int64)
+    t2 = time.perf_counter()
+    robot_of_cluster = np.full(k, -1, dtype=np.int64)
+    for r, c in enumerate(cluster_of_robot.tolist()):
+        if 0 <= c < k:
+            robot_of_cluster[c] = r
+    owner = robot_of_cluster[labels]
+    if (owner < 0).any():
+        bad = int(np.flatnonzero(owner < 0)[0])
+        raise RuntimeError(f"cluster {labels[bad]} of task {bad} was given to no robot")
+    return owner, {"clustering": t1 - t0, "assigning": t2 - t1}
+
+
+def solve_clustered_mmp(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
+                        n_jobs: int = 1, warm_start: Solution | None = None,
+                        **options: Any) -> Result:
+    """Method ``clustered-mmp``: k-means, robot-to-cluster assignment, greedy dispatch per cluster.
+
+    Parameters
+    ----------
+    instance
+        A fire instance.
+    seed
+        The k-means seed.
+    time_limit, n_jobs, warm_start
+        Accepted and unused (see the module docstring).
+    **options
+        ``weights=[...]`` or ``model=PATH``.
+
+    Returns
+    -------
+    Result
+        Status ``feasible``; ``stage_times`` ``{"weights", "clustering", "assigning",
+        "dispatch"}``; ``info`` adds ``cluster_sizes``.
+    """
+    t0 = time.perf_counter()
+    w, source = resolve_weights(options)
+    t1 = time.perf_counter()
+    owner, stages = cluster_owner(instance, seed)
+    t2 = time.perf_counter()
+    p = plan_partitioned(instance, w, owner)
+    t3 = time.perf_counter()
+    if p.unassigned.size:  # partition() keeps every cluster within the cap
+        raise RuntimeError(f"clustered-mmp left tasks {p.unassigned[:5].tolist()} unassigned")
+    sol = p.solution()
+    info = _info(instance, p, sol, w, source)
+    info["cluster_sizes"] = np.bincount(owner, minlength=instance.n_robots).tolist()
+    return Result(
+        "clustered-mmp", Status.FEASIBLE, sol, runtime_s=time.perf_counter() - t0, seed=seed,
+        stage_times={"weights": t1 - t0, **stages, "dispatch": t3 - t2},
+        info=info,
+    )

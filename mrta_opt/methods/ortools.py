@@ -1,0 +1,162 @@
+"""Method ``ortools``: OR-Tools routing, the solver a practitioner would reach for instead.
+
+Nodes are the tasks, one start node per robot and, for open routes, one shared dummy end that
+every node reaches at zero cost. The cap ``L_t`` is a counting dimension. The search is
+PATH_CHEAPEST_ARC then GUIDED_LOCAL_SEARCH under a time limit; distances are scaled to
+integers for OR-Tools, and the reported cost is recomputed from the coordinates by the
+independent check. Because the search stops on wall-clock time, two runs with the same seed can
+differ; pass ``solution_limit`` for a reproducible run.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from mrta_opt.core import interrupt
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.result import Result
+from mrta_opt.core.solution import Solution
+from mrta_opt.core.status import from_ortools_routing
+
+__all__ = ["DEFAULT_TIME_LIMIT", "solve_ortools"]
+
+#: Seconds of guided local search when no time limit is given.
+DEFAULT_TIME_LIMIT = 10.0
+#: Longer time limits are cut to this (a century), well inside OR-Tools' protobuf Duration.
+MAX_TIME_LIMIT = 100 * 365.25 * 86400.0
+#: Distances are multiplied by this before rounding to int64 (sub-millimetre on a 500 box).
+SCALE = 1000.0
+#: The longest arc gets at least this many integer steps, whatever the coordinates' scale.
+MIN_STEPS = 1e5
+#: Upper bound on (nodes + 1) * longest scaled arc: any route sum stays far inside int64.
+MAX_TOTAL = 2.0**52
+
+
+def _scale_for(d_max: float, n: int) -> float:
+    # a fixed SCALE rounds every arc of a micro-scale instance to 0 (OR-Tools then searches a
+    # flat landscape) and overflows int64 on a huge one; SCALE stays where it is fine-grained
+    # and safe, so results on the usual boxes do not change
+    if d_max <= 0:
+        return SCALE
+    return min(max(SCALE, MIN_STEPS / d_max), MAX_TOTAL / ((n + 1) * d_max))
+
+
+def _scaled_matrix(instance: Instance) -> tuple[list[list[int]], list[int], list[int]]:
+    n_t, n_a = instance.n_tasks, instance.n_robots
+    n = n_t + n_a + (0 if instance.return_to_start else 1)
+    d = np.zeros((n, n))
+    d[:n_t, :n_t] = instance.task_task
+    d[n_t:n_t + n_a, :n_t] = instance.robot_task
+    if instance.return_to_start:
+        d[:n_t, n_t:n_t + n_a] = instance.robot_task.T
+    # open routes: every arc into the dummy end (last node) costs 0, so it stays zero
+    # a robot start is never entered from another node except as its own route end
+    scaled = np.rint(d * _scale_for(float(d.max(initial=0.0)), n))
+    if scaled.max(initial=0.0) * (n + 1) >= 2.0**62:
+        raise InputError("tasks", "coordinates are too large for OR-Tools' integer costs")
+    starts = list(range(n_t, n_t + n_a))
+    ends = starts if instance.return_to_start else [n - 1] * n_a
+    return scaled.astype(np.int64).tolist(), starts, ends
+
+
+def solve_ortools(
+    instance: Instance,
+    *,
+    seed: int = 0,
+    time_limit: float | None = None,
+    n_jobs: int = 1,
+    warm_start: Solution | None = None,
+    solution_limit: int | None = None,
+    log_search: bool = False,
+    **options: Any,
+) -> Result:
+    """Solve with OR-Tools routing (GLS), see the module docstring.
+
+    Parameters
+    ----------
+    instance
+        The problem.
+    seed
+        Unused by OR-Tools' routing search, which has no seed; recorded for the report.
+    time_limit
+        Seconds of search; :data:`DEFAULT_TIME_LIMIT` when ``None``.
+    warm_start
+        Routes given to OR-Tools as its first solution.
+    solution_limit
+        Stop after this many solutions (a reproducible budget) instead of on time alone.
+    log_search
+        Let OR-Tools print its search log.
+    """
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+    if options:
+        raise InputError("option", f"{sorted(options)} not understood by method ortools")
+    t0 = time.perf_counter()
+    n_t, n_a = instance.n_tasks, instance.n_robots
+    matrix, starts, ends = _scaled_matrix(instance)
+    manager = pywrapcp.RoutingIndexManager(len(matrix), n_a, starts, ends)
+    routing = pywrapcp.RoutingModel(manager)
+    transit = routing.RegisterTransitMatrix(matrix)
+    routing.SetArcCostEvaluatorOfAllVehicles(transit)
+    if instance.max_tasks_per_robot is not None:
+        ones = [1] * n_t + [0] * (len(matrix) - n_t)
+        count = routing.RegisterUnaryTransitVector(ones)
+        routing.AddDimensionWithVehicleCapacity(count, 0, [instance.cap] * n_a, True, "tasks")
+
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    params.local_search_metaheuristic = (
+        routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+    )
+    limit = DEFAULT_TIME_LIMIT if time_limit is None else float(time_limit)
+    # a protobuf Duration holds at most 10,000 years; a longer limit (1e300 s) raised
+    # ValueError, and any limit that long means "until the search ends" anyway
+    params.time_limit.FromMilliseconds(max(1, int(min(limit, MAX_TIME_LIMIT) * 1000)))
+    if solution_limit is not None:
+        if (isinstance(solution_limit, bool) or not isinstance(solution_limit, int)
+                or solution_limit < 1):
+            raise InputError("solution_limit", f"is {solution_limit!r}; expected a whole "
+                                               "number >= 1")
+        params.solution_limit = solution_limit
+    if not isinstance(log_search, bool):
+        raise InputError("log_search", f"is {log_search!r}; expected true or false")
+    params.log_search = log_search
+
+    # OR-Tools checks its search limits often; this one reads the stop flag, so a Ctrl-C
+    # (mrta_opt.core.interrupt) ends the search with its best solution, not at the time limit
+    routing.AddSearchMonitor(routing.solver().CustomLimit(interrupt.requested))
+    if warm_start is not None:
+        routing.CloseModelWithParameters(params)
+        # routes are given as routing indices, not as node numbers
+        initial = routing.ReadAssignmentFromRoutes(
+            [[manager.NodeToIndex(t) for t in r] for r in warm_start.routes], True)
+        assignment = routing.SolveFromAssignmentWithParameters(initial, params)
+    else:
+        assignment = routing.SolveWithParameters(params)
+    status_name = routing_enums_pb2.RoutingSearchStatus.Value.Name(routing.status())
+    solution = None
+    if assignment is not None:
+        routes: list[list[int]] = []
+        for v in range(n_a):
+            idx = routing.Start(v)
+            route: list[int] = []
+            idx = assignment.Value(routing.NextVar(idx))
+            while not routing.IsEnd(idx):
+                route.append(manager.IndexToNode(idx))
+                idx = assignment.Value(routing.NextVar(idx))
+            routes.append(route)
+        solution = Solution(routes)
+    status = from_ortools_routing(status_name, solution is not None)
+    return Result(
+        "ortools",
+        status,
+        solution,
+        runtime_s=time.perf_counter() - t0,
+        seed=seed,
+        info={"ortools_status": status_name, "time_limit_s": limit,
+              "scaled_objective": assignment.ObjectiveValue() if assignment else None},
+    )
