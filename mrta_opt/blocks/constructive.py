@@ -2,18 +2,11 @@
 
 from __future__ import annotations
 
-import time
-from typing import Any
-
 import numpy as np
 
-from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
-from mrta_opt.core.result import Result
-from mrta_opt.core.solution import Solution
-from mrta_opt.core.status import Status
 
-__all__ = ["nearest_routes", "solve_nearest"]
+__all__ = ["nearest_routes"]
 
 
 def nearest_routes(instance: Instance) -> list[list[int]]:
@@ -44,21 +37,3 @@ def nearest_routes(instance: Instance) -> list[list[int]]:
         best[stale] = dist[stale].argmin(axis=1)
         best_d[stale] = dist[stale, best[stale]]
     return routes
-
-
-def solve_nearest(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
-                  n_jobs: int = 1, warm_start: Solution | None = None, **options: Any) -> Result:
-    """Method ``nearest``: :func:`nearest_routes`; deterministic, so ``seed`` is unused.
-
-    Raises
-    ------
-    InputError
-        On any option: the method has none, and a misspelt one must not pass unnoticed.
-    """
-    if options:
-        raise InputError("option", f"{sorted(options)} not understood by method nearest; "
-                                   "it takes no options")
-    t0 = time.perf_counter()
-    routes = nearest_routes(instance)
-    return Result("nearest", Status.FEASIBLE, Solution(routes),
-                  runtime_s=time.perf_counter() - t0, seed=seed)

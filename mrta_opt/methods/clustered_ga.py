@@ -43,8 +43,9 @@ from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status
 from mrta_opt.core.workers import check_n_jobs, n_workers
+from mrta_opt.methods.spec import MethodSpec, function_method
 
-__all__ = ["Decomposition", "decompose", "solve_clustered_ga"]
+__all__ = ["SPEC", "Decomposition", "decompose", "solve_clustered_ga"]
 
 #: Below this many tasks the GA stage runs in-process even when workers are allowed: starting or
 #: feeding a process pool costs more than the GAs themselves (case 5, 200 tasks, takes ~0.1 s).
@@ -334,3 +335,7 @@ def solve_clustered_ga(
         info=info,
     )
 
+
+SPEC: MethodSpec = function_method(
+    "clustered-ga", solve_clustered_ga, summary="the paper: k-means, robots to clusters by "
+    "linear assignment, a GA per cluster in parallel, the fitted stopping rule")

@@ -22,8 +22,9 @@ from mrta_opt.core.instance import Instance
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution, evaluate
 from mrta_opt.core.status import Status
+from mrta_opt.methods.spec import MethodSpec, function_method
 
-__all__ = ["START_METHODS", "solve_clustered_ls"]
+__all__ = ["SPEC", "START_METHODS", "solve_clustered_ls"]
 
 #: Where the improvement can start: the paper's method (the default) or the greedy heuristic.
 START_METHODS: tuple[str, ...] = ("clustered-ga", "nearest")
@@ -39,9 +40,11 @@ def _start(instance: Instance, start: str, seed: int, time_limit: float | None, 
         res = solve_clustered_ga(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
                                  **ga_options)
     else:
-        from mrta_opt.blocks.constructive import solve_nearest
+        from mrta_opt.core.budget import Budget
+        from mrta_opt.core.options import NoOptions
+        from mrta_opt.methods.nearest import SPEC as NEAREST
 
-        res = solve_nearest(instance, seed=seed)
+        res = NEAREST.run(instance, Budget(seed=seed), NoOptions(), None)
     # the start's cost comes from the independent check, like every reported cost
     return check_result(instance, replace(res, method=start))
 
@@ -150,3 +153,8 @@ def solve_clustered_ls(
     stage_times["local_search"] = t_ls
     return Result("clustered-ls", Status.FEASIBLE, solution, runtime_s=time.perf_counter() - t0,
                   seed=seed, stage_times=stage_times, history=base.history, info=info)
+
+
+SPEC: MethodSpec = function_method(
+    "clustered-ls", solve_clustered_ls, summary="clustered-ga, then local search and "
+    "ruin-and-recreate over all routes together")

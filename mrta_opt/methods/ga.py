@@ -54,8 +54,9 @@ from mrta_opt.core.instance import Instance
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status
+from mrta_opt.methods.spec import MethodSpec, function_method
 
-__all__ = [
+__all__ = ["SPEC",
     "ca_crossover",
     "ca_mutation",
     "decode",
@@ -540,3 +541,7 @@ def speedup_experiment(
         "cap_s": float(cap_s),
         "cost_ratio": rg.cost / rc.cost if rc.cost > 0 else math.nan,
     }
+
+
+SPEC: MethodSpec = function_method(
+    "ga", solve_ga, summary="the paper's non-clustering GA over the whole instance")

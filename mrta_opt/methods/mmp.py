@@ -45,8 +45,10 @@ from mrta_opt.core.instance import Instance
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status
+from mrta_opt.methods.spec import MethodSpec, function_method
 
-__all__ = ["cluster_owner", "resolve_weights", "solve_clustered_mmp", "solve_mmp"]
+__all__ = ["CLUSTERED_SPEC", "SPEC", "cluster_owner", "resolve_weights", "solve_clustered_mmp",
+           "solve_mmp"]
 
 _OPTIONS = frozenset({"weights", "model"})
 
@@ -195,3 +197,12 @@ def solve_clustered_mmp(instance: Instance, *, seed: int = 0, time_limit: float 
         stage_times={"weights": t1 - t0, **stages, "dispatch": t3 - t2},
         info=info,
     )
+
+
+SPEC: MethodSpec = function_method(
+    "mmp", solve_mmp, takes_warm_start=False, scenario="fire", model="fire dispatch",
+    summary="the learned greedy dispatcher (maximum margin planning), whole team")
+CLUSTERED_SPEC: MethodSpec = function_method(
+    "clustered-mmp", solve_clustered_mmp, takes_warm_start=False, scenario="fire",
+    model="fire dispatch", summary="k-means and assignment, then the learned dispatcher per "
+    "cluster")

@@ -11,6 +11,7 @@ differ; pass ``solution_limit`` for a reproducible run.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,11 +19,14 @@ import numpy as np
 from mrta_opt.core import interrupt
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
+from mrta_opt.core.options import Options, option
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import from_ortools_routing
+from mrta_opt.core.validate import Flag, OrNone, Whole
+from mrta_opt.methods.spec import MethodSpec, function_method
 
-__all__ = ["DEFAULT_TIME_LIMIT", "solve_ortools"]
+__all__ = ["DEFAULT_TIME_LIMIT", "SPEC", "OrtoolsOptions", "solve_ortools"]
 
 #: Seconds of guided local search when no time limit is given.
 DEFAULT_TIME_LIMIT = 10.0
@@ -93,8 +97,6 @@ def solve_ortools(
     """
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-    if options:
-        raise InputError("option", f"{sorted(options)} not understood by method ortools")
     t0 = time.perf_counter()
     n_t, n_a = instance.n_tasks, instance.n_robots
     matrix, starts, ends = _scaled_matrix(instance)
@@ -160,3 +162,17 @@ def solve_ortools(
         info={"ortools_status": status_name, "time_limit_s": limit,
               "scaled_objective": assignment.ObjectiveValue() if assignment else None},
     )
+
+
+@dataclass(frozen=True)
+class OrtoolsOptions(Options):
+    """Options of ``ortools``."""
+
+    solution_limit: int | None = option(None, OrNone(Whole(1)),
+                                        "stop after this many solutions (a reproducible budget)")
+    log_search: bool = option(False, Flag(), "let OR-Tools print its search log")
+
+
+SPEC: MethodSpec = function_method(
+    "ortools", solve_ortools, options=OrtoolsOptions, default_time_limit=DEFAULT_TIME_LIMIT,
+    reproducible=False, summary="OR-Tools routing, guided local search (the industrial reference)")

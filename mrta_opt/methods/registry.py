@@ -1,85 +1,160 @@
 """The method registry and the one entry point, :func:`solve`, that checks every answer.
 
-A method is a function ``fn(instance, *, seed, time_limit, n_jobs, warm_start, **options)``
-returning a :class:`~mrta_opt.core.result.Result` whose ``cost`` may be left empty: :func:`solve`
-runs the independent check (:func:`~mrta_opt.core.solution.evaluate`) and fills it in. Methods are
-named by ``"module:function"`` and imported on first use, so the command line stays quick.
+A method is a :class:`~mrta_opt.methods.spec.MethodSpec`. Ours are named by
+``"module:SPEC"`` and imported on first use, so the command line stays quick. Beside them:
+
+- :func:`register` adds a spec (or a plain function of the documented signature) for this
+  process; :func:`unregister` removes it again;
+- an installed package adds methods through the entry point group ``mrta_opt.methods``, each
+  entry naming a spec or a function (``mypkg.heuristics:SPEC``);
+- any ``"module:attribute"`` name is a method too (``mypkg.heuristics:solve``), so the harness
+  runs a user's heuristic without registering it.
+
+:func:`solve` builds the :class:`~mrta_opt.core.budget.Budget` and parses the options once, runs
+the method, and runs the independent check (:func:`~mrta_opt.core.solution.evaluate`) on what
+it returns.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.metadata
 import importlib.util
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
 from mrta_opt.core import interrupt
+from mrta_opt.core.budget import Budget
 from mrta_opt.core.errors import CheckFailedError, InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution, evaluate
 from mrta_opt.core.status import OPTIMAL_GAP, Status, proves_optimal
-from mrta_opt.core.workers import check_n_jobs
+from mrta_opt.core.validate import check_seed
+from mrta_opt.methods.spec import MethodSpec, function_method
 
-__all__ = ["METHODS", "available_methods", "check_result", "get_method", "register", "solve"]
+__all__ = ["ENTRY_POINT_GROUP", "METHODS", "available_methods", "check_result", "get_method",
+           "get_spec", "register", "solve", "unregister"]
 
 MethodFn = Callable[..., Result]
 
-#: Registry name -> "module:function". Later methods add a line here.
+#: Registry name -> "module:attribute" of its MethodSpec. Later methods add a line here.
 METHODS: dict[str, str] = {
-    "nearest": "mrta_opt.blocks.constructive:solve_nearest",
-    "assignment": "mrta_opt.blocks.exact:solve_assignment",
-    "milp": "mrta_opt.blocks.exact:solve_milp",
-    "clustered-ga": "mrta_opt.methods.clustered_ga:solve_clustered_ga",
-    "ga": "mrta_opt.methods.ga:solve_ga",
-    "ortools": "mrta_opt.methods.ortools:solve_ortools",
-    "clustered-ls": "mrta_opt.methods.clustered_ls:solve_clustered_ls",
-    "mmp": "mrta_opt.methods.mmp:solve_mmp",
-    "clustered-mmp": "mrta_opt.methods.mmp:solve_clustered_mmp",
+    "nearest": "mrta_opt.methods.nearest:SPEC",
+    "assignment": "mrta_opt.methods.assignment:SPEC",
+    "milp": "mrta_opt.methods.milp:SPEC",
+    "clustered-ga": "mrta_opt.methods.clustered_ga:SPEC",
+    "ga": "mrta_opt.methods.ga:SPEC",
+    "ortools": "mrta_opt.methods.ortools:SPEC",
+    "clustered-ls": "mrta_opt.methods.clustered_ls:SPEC",
+    "mmp": "mrta_opt.methods.mmp:SPEC",
+    "clustered-mmp": "mrta_opt.methods.mmp:CLUSTERED_SPEC",
 }
+#: The entry point group through which an installed package adds methods.
+ENTRY_POINT_GROUP = "mrta_opt.methods"
 
-#: Methods that have no use for a starting solution: given one, they say so instead of
-#: silently ignoring it.
-NO_WARM_START = frozenset({"nearest", "assignment", "mmp", "clustered-mmp"})
-
-_LOADED: dict[str, MethodFn] = {}
+_LOADED: dict[str, MethodSpec] = {}
+#: Names added by register() in this process (the ones unregister() may remove).
+_REGISTERED: set[str] = set()
 
 
-def register(name: str, fn: MethodFn) -> None:
-    """Add a method under ``name`` (a user's own heuristic, say); it then works everywhere."""
-    _LOADED[name] = fn
-    METHODS[name] = f"{fn.__module__}:{fn.__qualname__}"
+def register(spec: MethodSpec | str, fn: MethodFn | None = None, **spec_fields: Any
+             ) -> MethodSpec:
+    """Add a method for this process (a user's own heuristic, say); it then works everywhere.
+
+    Either ``register(spec)`` with a :class:`~mrta_opt.methods.spec.MethodSpec`, or
+    ``register(name, fn, **spec_fields)`` with a function of the documented signature
+    ``fn(instance, *, seed, time_limit, n_jobs, warm_start, **options) -> Result``.
+    """
+    if not isinstance(spec, MethodSpec):
+        if fn is None:
+            raise InputError("method", f"register({spec!r:.60}) needs a MethodSpec, or a name "
+                                       "and a function")
+        spec = function_method(spec, fn, **spec_fields)
+    _LOADED[spec.name] = spec
+    _REGISTERED.add(spec.name)
+    return spec
+
+
+def unregister(name: str) -> None:
+    """Remove a method that :func:`register` added (ours and installed ones stay)."""
+    if name in _REGISTERED:
+        _REGISTERED.discard(name)
+        _LOADED.pop(name, None)
+
+
+def _entry_points() -> dict[str, str]:
+    try:
+        return {ep.name: ep.value
+                for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
+    except Exception:  # a broken installed distribution must not break ours
+        return {}
+
+
+def _targets() -> dict[str, str]:
+    return {**_entry_points(), **METHODS}
 
 
 def _module_exists(target: str) -> bool:
     module = target.split(":", 1)[0]
     try:
         return importlib.util.find_spec(module) is not None
-    except ModuleNotFoundError:
+    except (ModuleNotFoundError, ValueError):
         return False
 
 
 def available_methods() -> list[str]:
-    """Names of the registered methods whose code is installed."""
-    return [name for name, target in METHODS.items() if name in _LOADED or _module_exists(target)]
+    """Names of the registered methods whose code is installed (ours, then installed, then
+    registered in this process)."""
+    names = [name for name, target in _targets().items() if _module_exists(target)]
+    return names + [n for n in _LOADED if n not in names]
 
 
-def get_method(name: str) -> MethodFn:
-    """Look a method up by name, importing it on first use."""
+def _load(name: str, target: str) -> MethodSpec:
+    module, _, attr = target.partition(":")
+    if not attr:
+        raise InputError("method", f"is {name!r}; expected a registered name, one of "
+                                   f"{available_methods()}, or module:function")
+    try:
+        obj: Any = importlib.import_module(module)
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as e:
+        raise InputError("method", f"is {name!r}; {target!r} cannot be imported ({e})") from None
+    if isinstance(obj, MethodSpec):
+        return obj
+    if callable(obj):
+        return function_method(name, obj)
+    raise InputError("method", f"is {name!r}; {target!r} is neither a MethodSpec nor a function")
+
+
+def get_spec(name: str) -> MethodSpec:
+    """The :class:`~mrta_opt.methods.spec.MethodSpec` of a method name, importing it on first
+    use; ``"module:attribute"`` names a user's spec or function directly."""
     if not isinstance(name, str):
         raise InputError("method", f"is {name!r:.60}; expected a method name, one of "
                                    f"{available_methods()}")
     if name in _LOADED:
         return _LOADED[name]
-    if name not in METHODS or not _module_exists(METHODS[name]):
-        raise InputError("method", f"is {name!r}; expected one of {available_methods()}")
-    module, func = METHODS[name].split(":", 1)
-    fn: MethodFn = getattr(importlib.import_module(module), func)
-    _LOADED[name] = fn
-    return fn
+    targets = _targets()
+    if name in targets:
+        if not _module_exists(targets[name]):
+            raise InputError("method", f"is {name!r}; expected one of {available_methods()}")
+        spec = _load(name, targets[name])
+    elif ":" in name:
+        spec = _load(name, name)
+    else:
+        raise InputError("method", f"is {name!r}; expected one of {available_methods()}, or "
+                                   "module:function")
+    _LOADED[name] = spec
+    return spec
+
+
+def get_method(name: str) -> MethodSpec:
+    """Look a method up by name (the same as :func:`get_spec`)."""
+    return get_spec(name)
 
 
 def check_result(instance: Instance, result: Result) -> Result:
@@ -143,7 +218,8 @@ def solve(
     instance
         The problem.
     method
-        A name from :func:`available_methods`.
+        A name from :func:`available_methods`, or ``"module:function"`` (a user's
+        :class:`~mrta_opt.methods.spec.MethodSpec` or function of the documented signature).
     seed
         Seed for every random choice the method makes.
     time_limit
@@ -154,7 +230,8 @@ def solve(
         A starting solution (a :class:`Solution` or plain lists of routes), for methods that
         take one.
     **options
-        Method-specific options.
+        The method's options (its spec's ``options`` class; ``python -m mrta_opt solve --help``
+        lists them). An unknown one is refused.
 
     Returns
     -------
@@ -167,18 +244,14 @@ def solve(
     :func:`mrta_opt.core.interrupt.request`) makes every method return its best solution so far
     within about a second; the result is checked as usual and ``info["interrupted"]`` is true.
     """
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InputError("seed", f"is {seed!r}; expected a whole number >= 0")
+    check_seed(seed)  # first: a bad seed is named before a bad instance, as always
     if not isinstance(instance, Instance):
         raise InputError("instance", f"is a {type(instance).__name__}; expected an Instance")
-    if time_limit is not None and (isinstance(time_limit, bool) or not (
-        isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0
-    )):
-        raise InputError("time_limit", f"is {time_limit!r}; expected a positive number of seconds")
-    check_n_jobs(n_jobs)
-    fn = get_method(method)
-    if warm_start is not None and method in NO_WARM_START:
-        takes = sorted(set(METHODS) - NO_WARM_START)
+    budget = Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs)
+    spec = get_spec(method)
+    opts = spec.parse_options(options)
+    if warm_start is not None and not spec.takes_warm_start:
+        takes = [n for n in available_methods() if get_spec(n).takes_warm_start]
         raise InputError("warm_start", f"is given, but method {method!r} does not use one; "
                                        f"methods that do: {takes}")
     if warm_start is not None:
@@ -193,8 +266,7 @@ def solve(
         return check_result(instance, Result(method, Status.OPTIMAL, empty, lower_bound=0.0,
                                              seed=seed))
     t0 = time.perf_counter()
-    result = fn(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
-                warm_start=warm_start, **options)
+    result = spec.run(instance, replace(budget, started=t0), opts, warm_start)
     wall = time.perf_counter() - t0
     if result.runtime_s == 0.0:
         result = replace(result, runtime_s=wall)

@@ -1,0 +1,123 @@
+"""A method is one object: :class:`MethodSpec`.
+
+Everything the toolkit knows about a method is here: how to run it, its options (a frozen
+:class:`~mrta_opt.core.options.Options` dataclass), whether it takes a warm start, which
+instances it is meant for, what its default time limit is and whether a seed fixes its routes.
+The registry, the command line (``--option``, ``--help``) and the harness read the spec and
+nothing else, so a user's method registered with the same object works everywhere ours do.
+
+``run(instance, budget, options, warm_start) -> Result`` gets a checked
+:class:`~mrta_opt.core.budget.Budget`, checked options and a checked feasible warm start (or
+``None``); :func:`mrta_opt.solve` then runs the independent check on what it returns and fills in
+the cost, so ``run`` may leave the cost empty.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from mrta_opt.core.budget import Budget
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.options import NoOptions, Options
+from mrta_opt.core.result import Result
+from mrta_opt.core.solution import Solution
+
+__all__ = ["SCENARIOS", "AnyOptions", "MethodSpec", "RunFn", "function_method"]
+
+RunFn = Callable[[Instance, Budget, Any, Solution | None], Result]
+#: The instances a method is meant for: the routing problem, or the fire scenario (docs/MMP.md).
+SCENARIOS = ("routing", "fire")
+
+
+@dataclass(frozen=True)
+class AnyOptions(Options):
+    """For a plain function registered as a method: keywords passed on as they are; the
+    function itself refuses those it does not know."""
+
+    values: Mapping[str, Any] | None = None
+
+    @classmethod
+    def parse(cls, method: str, values: Mapping[str, Any]) -> AnyOptions:
+        return cls(values=dict(values))
+
+    def given(self) -> dict[str, Any]:
+        return dict(self.values or {})
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """One method, as the registry, the command line and the harness see it.
+
+    Parameters
+    ----------
+    name
+        The name users give (``"clustered-ls"``).
+    run
+        ``run(instance, budget, options, warm_start) -> Result``.
+    options
+        The method's :class:`~mrta_opt.core.options.Options` subclass.
+    takes_warm_start
+        Whether a starting solution is used; given one otherwise, :func:`mrta_opt.solve`
+        refuses it rather than ignore it.
+    scenario
+        ``"routing"`` or ``"fire"``: which instances the method is meant for (the harness runs
+        fire methods on the fire scenario).
+    default_time_limit
+        Seconds the method runs when given no limit, or ``None`` when it stops by itself.
+    reproducible
+        Whether the same seed gives the same routes when no time limit decides (the contract
+        suite checks it).
+    model
+        What the status speaks of when it is not the routing problem (``assignment``'s eqs.
+        3-5), for the report.
+    summary
+        One line for ``--help``.
+    """
+
+    name: str
+    run: RunFn
+    options: type[Options] = NoOptions
+    takes_warm_start: bool = True
+    scenario: str = "routing"
+    default_time_limit: float | None = None
+    reproducible: bool = True
+    model: str = "routing"
+    summary: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise InputError("method", f"name is {self.name!r:.60}; expected a non-empty text")
+        if not callable(self.run):
+            raise InputError("method", f"{self.name}: run is {self.run!r:.60}; expected a "
+                                       "callable")
+        if not (isinstance(self.options, type) and issubclass(self.options, Options)):
+            raise InputError("method", f"{self.name}: options is {self.options!r:.60}; expected "
+                                       "an Options dataclass")
+        if self.scenario not in SCENARIOS:
+            raise InputError("method", f"{self.name}: scenario is {self.scenario!r}; expected "
+                                       f"one of {list(SCENARIOS)}")
+
+    def parse_options(self, values: Mapping[str, Any]) -> Options:
+        """``values`` checked against :attr:`options`."""
+        return self.options.parse(self.name, values)
+
+
+def function_method(name: str, fn: Callable[..., Result], *,
+                    options: type[Options] = AnyOptions, **spec: Any) -> MethodSpec:
+    """A :class:`MethodSpec` around a function of the documented signature
+    ``fn(instance, *, seed, time_limit, n_jobs, warm_start, **options) -> Result``.
+
+    With an ``options`` class the function gets only the options that differ from their
+    defaults, already checked; without one (:class:`AnyOptions`), every keyword as given.
+    """
+
+    def run(instance: Instance, budget: Budget, opts: Options,
+            warm_start: Solution | None) -> Result:
+        return fn(instance, seed=budget.seed, time_limit=budget.time_limit,
+                  n_jobs=budget.n_jobs, warm_start=warm_start, **opts.given())
+
+    run.__qualname__ = f"function_method.<{getattr(fn, '__qualname__', name)}>"
+    return MethodSpec(name=name, run=run, options=options, **spec)
