@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 from collections.abc import Sequence
 from typing import Any
 
@@ -46,6 +47,46 @@ def _option(text: str) -> tuple[str, Any]:
         return key.replace("-", "_"), value
 
 
+def methods_help() -> str:
+    """Every available method with its summary and options (name=default, what it accepts)."""
+    from mrta_opt.core.errors import InputError
+    from mrta_opt.methods.registry import available_methods, get_spec
+
+    lines = ["methods (--method) and their options (--option KEY=VALUE):"]
+    for name in available_methods():
+        try:
+            spec = get_spec(name)
+        except InputError as e:  # an installed method that does not import: say so, go on
+            lines.append(f"  {name}: not usable here ({e})")
+            continue
+        notes = []
+        if not spec.takes_warm_start:
+            notes.append("no warm start")
+        if spec.default_time_limit is not None:
+            notes.append(f"default time limit {spec.default_time_limit:g} s")
+        if spec.scenario != "routing":
+            notes.append(f"{spec.scenario} scenario")
+        tail = f" [{'; '.join(notes)}]" if notes else ""
+        lines += textwrap.wrap(f"{name}: {spec.summary}{tail}", 99, initial_indent="  ",
+                               subsequent_indent="      ")
+        described = spec.options.describe()
+        if not described:
+            lines.append("      (no options)")
+        for key, default, accepts, text in described:
+            entry = (f"any KEY=VALUE: {text}" if key == "..." else
+                     f"{key}={default!r}: {accepts}" + (f"; {text}" if text else ""))
+            lines += textwrap.wrap(entry, 99, initial_indent="      ",
+                                   subsequent_indent="          ")
+    return "\n".join(lines)
+
+
+class _SolveParser(_Parser):
+    """``solve --help`` also lists the methods and their options (imported only then)."""
+
+    def format_help(self) -> str:
+        return super().format_help() + "\n" + methods_help() + "\n"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m mrta_opt``."""
     p = _Parser(prog="python -m mrta_opt", description=__doc__.splitlines()[0])
@@ -66,8 +107,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-o", "--output", required=True)
 
     s = sub.add_parser("solve", help="solve an instance with a method")
+    s.__class__ = _SolveParser  # a _Parser that lists the methods in --help, nothing more
     s.add_argument("instance")
-    s.add_argument("--method", required=True)
+    s.add_argument("--method", required=True,
+                   help="a method listed below, or module:function (your own)")
     s.add_argument("--seed", type=_positive_int, default=0)
     s.add_argument("--time-limit", type=float, default=None, help="seconds")
     s.add_argument("--n-jobs", type=int, default=1, help="parallel workers (-1: all cores)")

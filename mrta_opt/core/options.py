@@ -72,8 +72,8 @@ class Options:
     @classmethod
     def describe(cls) -> list[tuple[str, Any, str, str]]:
         """``(name, default, accepts, help)`` per option, for ``--help`` and the docs."""
-        return [(f.name, f.default, f.metadata["check"].describe(), f.metadata.get("help", ""))
-                for f in dataclasses.fields(cls)]
+        return [(f.name, f.default, f.metadata.get("check", Anything()).describe(),
+                 f.metadata.get("help", "")) for f in dataclasses.fields(cls)]
 
 
 @dataclass(frozen=True)

@@ -109,7 +109,7 @@ def available_methods() -> list[str]:
     """Names of the registered methods whose code is installed (ours, then installed, then
     registered in this process)."""
     names = [name for name, target in _targets().items() if _module_exists(target)]
-    return names + [n for n in _LOADED if n not in names]
+    return names + [n for n in _LOADED if n in _REGISTERED and n not in names]
 
 
 def _load(name: str, target: str) -> MethodSpec:

@@ -46,6 +46,10 @@ class AnyOptions(Options):
     def given(self) -> dict[str, Any]:
         return dict(self.values or {})
 
+    @classmethod
+    def describe(cls) -> list[tuple[str, Any, str, str]]:
+        return [("...", None, "any keyword", "passed to the function, which checks it")]
+
 
 @dataclass(frozen=True)
 class MethodSpec:
