@@ -73,7 +73,7 @@ def test_bad_criteria_rejected(make):
 
 
 def test_default_rule_loads_shipped_calibration():
-    """The committed models/ga_termination.json is read and gives more iterations for more
+    """The packaged mrta_opt/models/ga_termination.json is read and gives more iterations for more
     tasks."""
     rule, source = default_rule()
     assert source.endswith("ga_termination.json")

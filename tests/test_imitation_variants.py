@@ -70,7 +70,7 @@ def test_default_weights_come_from_the_models_file() -> None:
     """Without options the methods use models/mmp_weights.json when it exists."""
     r = solve(fire_instance(10, 2, seed=0), "mmp")
     if DEFAULT_WEIGHTS_PATH.exists():
-        assert r.info["weights_source"] == "models/mmp_weights.json"
+        assert r.info["weights_source"] == "mrta_opt/models/mmp_weights.json"
         saved = json.loads(DEFAULT_WEIGHTS_PATH.read_text())["weights"]
         assert r.info["weights"] == saved
 

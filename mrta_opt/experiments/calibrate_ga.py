@@ -1,5 +1,5 @@
 """``python -m mrta_opt calibrate-ga``: fit the GA's stopping polynomial (the paper's fitted
-termination rule) and write it to ``models/ga_termination.json``.
+termination rule) and write it to ``mrta_opt/models/ga_termination.json``, the file the GA reads.
 
 The rule itself, and how the GA reads it, is :mod:`mrta_opt.blocks.ga.termination`.
 """

@@ -2,8 +2,8 @@
 
 The defaults follow docs/MMP.md section 3: 10 noise-free demonstrations of 20 buildings and
 4 robots (200 decisions), the estimator's default settings; the result goes to
-``models/mmp_weights.json``, which the ``mmp`` and ``clustered-mmp`` methods load by default.
-Training is deterministic: the same arguments write the same file.
+``mrta_opt/models/mmp_weights.json``, which the ``mmp`` and ``clustered-mmp`` methods load by
+default. Training is deterministic: the same arguments write the same file.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--loss-scale", type=float, default=d.loss_scale, help="Hamming margin l0")
     p.add_argument("--step0", type=float, default=d.step0, help="alpha_0 of alpha_0/sqrt(t)")
     p.add_argument("-o", "--output", default=str(DEFAULT_WEIGHTS_PATH),
-                   help="weights file (default: models/mmp_weights.json)")
+                   help="weights file (default: mrta_opt/models/mmp_weights.json)")
     return p
 
 

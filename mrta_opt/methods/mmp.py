@@ -73,7 +73,7 @@ def resolve_weights(options: dict[str, Any]) -> tuple[NDArray[np.float64], str]:
     if DEFAULT_WEIGHTS_PATH.exists():
         learned = load_weights(DEFAULT_WEIGHTS_PATH)
         # the project-relative name, so reports carry no machine path
-        return learned.weights, "models/mmp_weights.json"
+        return learned.weights, "mrta_opt/models/mmp_weights.json"
     from mrta_opt.blocks.imitation.train import train
 
     _, learned = train()

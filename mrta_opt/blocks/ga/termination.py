@@ -7,8 +7,8 @@ The paper (section 3.3) ran its GA for several task counts, noted the iteration 
 cost no longer changed, fitted a polynomial to those points and stopped later runs by it.
 ``python -m mrta_opt calibrate-ga`` (:mod:`mrta_opt.experiments.calibrate_ga`) repeats that
 calibration and writes the
-coefficients, with the data they were fitted on, to ``models/ga_termination.json``;
-:func:`default_rule` loads that file.
+coefficients, with the data they were fitted on, to ``mrta_opt/models/ga_termination.json``
+(package data, so a wheel ships it); :func:`default_rule` loads that file.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -40,8 +41,10 @@ __all__ = [
     "safe_steps",
 ]
 
-#: Where ``calibrate-ga`` writes, and the pipeline reads, the fitted rule.
-DEFAULT_MODEL = Path(__file__).resolve().parents[3] / "models" / "ga_termination.json"
+#: Where ``calibrate-ga`` writes, and the pipeline reads, the fitted rule: package data, found
+#: through importlib.resources, so an installed wheel reads the file a checkout does. pip unpacks
+#: a wheel, so this is a real file (in site-packages, or the checkout for an editable install).
+DEFAULT_MODEL = Path(str(resources.files("mrta_opt") / "models" / "ga_termination.json"))
 
 #: Used only when no calibration file exists: conservative (more iterations than the fitted rule).
 _FALLBACK_COEFFICIENTS = (0.05, 8.0, 100.0)
@@ -276,13 +279,15 @@ def load_rule(path: str | Path) -> PolynomialIterations:
 
 
 def default_rule() -> tuple[PolynomialIterations, str]:
-    """The calibrated rule from ``models/ga_termination.json``, or a conservative fallback.
+    """The calibrated rule from :data:`DEFAULT_MODEL`, or a conservative fallback.
 
     Returns
     -------
     rule, source
-        ``source`` is the file read, or ``"fallback"`` when it does not exist.
+        ``source`` is the file read, as ``"mrta_opt/models/ga_termination.json"`` (the same
+        wherever the package is installed), or ``"fallback"`` when it does not exist.
     """
-    if DEFAULT_MODEL.exists():
-        return load_rule(DEFAULT_MODEL), str(DEFAULT_MODEL.relative_to(DEFAULT_MODEL.parents[1]))
+    if DEFAULT_MODEL.is_file():
+        return load_rule(DEFAULT_MODEL), DEFAULT_MODEL.relative_to(
+            DEFAULT_MODEL.parents[2]).as_posix()
     return PolynomialIterations(_FALLBACK_COEFFICIENTS), "fallback"

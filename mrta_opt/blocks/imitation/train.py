@@ -3,7 +3,8 @@
 The defaults: 10 noise-free demonstrations of 20 buildings and 4 robots (200 decisions), the
 estimator's default settings. Training is deterministic: the same configuration gives the same
 weights. ``python -m mrta_opt train-mmp`` (:mod:`mrta_opt.experiments.train_mmp`) saves them to
-``models/mmp_weights.json``, which the ``mmp`` and ``clustered-mmp`` methods load by default.
+``mrta_opt/models/mmp_weights.json``, which the ``mmp`` and ``clustered-mmp`` methods load by
+default.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""The trained-weights file ``models/mmp_weights.json``: what it holds, how it is read and written.
+"""The trained-weights file ``mrta_opt/models/mmp_weights.json``: what it holds, how it is read
+and written.
 
 The file records the weights with their feature names (so a reordered feature vector cannot be
 misread), the seed, a format version, the estimator's settings and a summary of the training
@@ -11,6 +12,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +27,10 @@ from mrta_opt.core.version import __version__
 __all__ = ["DEFAULT_WEIGHTS_PATH", "FORMAT_VERSION", "LearnedWeights", "load_weights",
            "save_weights"]
 
-#: Where ``python -m mrta_opt train-mmp`` writes and the ``mmp`` methods read by default.
-DEFAULT_WEIGHTS_PATH = Path(__file__).resolve().parents[3] / "models" / "mmp_weights.json"
+#: Where ``python -m mrta_opt train-mmp`` writes and the ``mmp`` methods read by default: package
+#: data, found through importlib.resources, so an installed wheel reads the file a checkout does.
+#: pip unpacks a wheel, so this is a real file (in site-packages, or the checkout when editable).
+DEFAULT_WEIGHTS_PATH = Path(str(resources.files("mrta_opt") / "models" / "mmp_weights.json"))
 #: Bumped whenever the meaning of the file's fields changes.
 FORMAT_VERSION = 1
 
