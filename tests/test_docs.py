@@ -48,7 +48,7 @@ def _mentions() -> list[tuple[str, int, str]]:
 
 def test_the_docs_pages_exist() -> None:
     """The contract pages are in the repository, each with a heading."""
-    for page in ("README.md", "PROBLEM.md", "RELIABILITY.md", "MMP.md"):
+    for page in ("README.md", "PROBLEM.md", "RELIABILITY.md", "MMP.md", "METHODS.md"):
         path = DOCS / page
         assert path.is_file(), f"docs/{page} is missing"
         assert path.read_text(encoding="utf-8").startswith("# "), f"docs/{page} has no heading"
@@ -83,3 +83,31 @@ def test_links_between_pages_resolve(page: str) -> None:
         if "://" in target:
             continue
         assert (DOCS / target).resolve().exists(), f"docs/{page} links to missing {target}"
+
+
+def _resolves(dotted: str) -> bool:
+    import importlib
+
+    parts = dotted.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            obj: object = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        try:
+            for attr in parts[k:]:
+                obj = getattr(obj, attr)
+        except AttributeError:
+            return False
+        return True
+    return False
+
+
+@pytest.mark.parametrize("page", sorted(p.name for p in DOCS.glob("*.md")) + ["../README.md"])
+def test_every_python_name_a_page_mentions_exists(page: str) -> None:
+    """``mrta_opt.blocks.cluster.partition`` in a page is a module or attribute that imports:
+    the pages move with the code."""
+    text = (DOCS / page).read_text(encoding="utf-8")
+    names = set(re.findall(r"(?<![\w/-])mrta_opt(?:\.[A-Za-z_]\w*)+", text))
+    missing = sorted(n for n in names if not _resolves(n))
+    assert not missing, f"{page} names {missing}"

@@ -9,8 +9,8 @@ Three stages, timed as in the paper's Table 2:
 3. ``algorithm``: :func:`mrta_opt.blocks.ga.clustered.solve_route` orders each robot's tasks, the
    clusters independently and, when worth it, in parallel.
 
-The decomposition (stages 1 and 2) is reusable on its own (:func:`decompose`) by any per-cluster
-solver. Each cluster's GA draws from its own stream, ``SeedSequence(seed).spawn(N_a)[cluster]``,
+The decomposition (stages 1 and 2) is the building block
+:func:`mrta_opt.blocks.decompose.decompose`, shared with ``clustered-mmp`` (re-exported here). Each cluster's GA draws from its own stream, ``SeedSequence(seed).spawn(N_a)[cluster]``,
 so the result is the same whatever the number of workers and whatever order they finish in, as
 long as no wall-clock limit (``time_limit``) cuts a GA short.
 """
@@ -25,8 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from mrta_opt.blocks.assign import assign_robots, robot_cluster_costs
-from mrta_opt.blocks.cluster import partition
+from mrta_opt.blocks.decompose import Decomposition, decompose
 from mrta_opt.blocks.ga.clustered import GAParams, RouteGAResult, as_params, solve_route
 from mrta_opt.blocks.ga.termination import (
     Criterion,
@@ -52,74 +51,6 @@ __all__ = ["SPEC", "Decomposition", "decompose", "solve_clustered_ga"]
 PARALLEL_MIN_TASKS = 1000
 
 _OPTIONS = ("n_init", "stop", "max_iterations", "no_improvement", "parallel_min_tasks")
-
-
-@dataclass(frozen=True, eq=False)
-class Decomposition:
-    """Tasks split into one cluster per robot (the paper's sections 3.1 and 3.2).
-
-    Attributes
-    ----------
-    labels
-        Cluster of each task, ``(N_t,)`` in ``[0, N_a)``.
-    cluster_of_robot
-        Cluster given to each robot, ``(N_a,)``, a permutation of ``0..N_a-1``.
-    tasks_of_robot
-        Per robot, the indices of its cluster's tasks, ascending.
-    clustering_s, assigning_s
-        Seconds spent in each stage.
-    """
-
-    labels: NDArray[np.int64]
-    cluster_of_robot: NDArray[np.int64]
-    tasks_of_robot: tuple[NDArray[np.int64], ...]
-    clustering_s: float
-    assigning_s: float
-
-    @property
-    def robot_of_cluster(self) -> NDArray[np.int64]:
-        """Inverse of :attr:`cluster_of_robot`."""
-        inv = np.empty_like(self.cluster_of_robot)
-        inv[self.cluster_of_robot] = np.arange(len(self.cluster_of_robot))
-        return inv
-
-
-def decompose(instance: Instance, seed: int = 0, *, n_init: int = 10) -> Decomposition:
-    """Partition ``instance``'s tasks into ``N_a`` capped clusters and assign one to each robot.
-
-    Parameters
-    ----------
-    instance
-        The problem; ``max_tasks_per_robot`` caps the cluster sizes.
-    seed
-        k-means ``random_state``.
-    n_init
-        k-means restarts.
-
-    Returns
-    -------
-    Decomposition
-
-    Examples
-    --------
-    >>> from mrta_opt import uniform
-    >>> d = decompose(uniform(20, 4, seed=0))
-    >>> sorted(int(t) for ts in d.tasks_of_robot for t in ts) == list(range(20))
-    True
-    """
-    k = instance.n_robots
-    t0 = time.perf_counter()
-    labels = partition(instance.tasks, k, cap=instance.max_tasks_per_robot, seed=seed,
-                       n_init=n_init)
-    t1 = time.perf_counter()
-    cost = robot_cluster_costs(instance.robots, instance.tasks, labels, k)
-    cluster_of_robot = assign_robots(cost)
-    t2 = time.perf_counter()
-    order = np.argsort(labels, kind="stable")
-    bounds = np.searchsorted(labels[order], np.arange(k + 1))
-    by_cluster = [order[bounds[c] : bounds[c + 1]].astype(np.int64) for c in range(k)]
-    tasks_of_robot = tuple(by_cluster[int(c)] for c in cluster_of_robot)
-    return Decomposition(labels, cluster_of_robot, tasks_of_robot, t1 - t0, t2 - t1)
 
 
 def _route_job(
