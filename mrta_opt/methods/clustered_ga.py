@@ -9,17 +9,17 @@ Three stages, timed as in the paper's Table 2:
 3. ``algorithm``: :func:`mrta_opt.blocks.ga.clustered.solve_route` orders each robot's tasks, the
    clusters independently and, when worth it, in parallel.
 
-The decomposition (stages 1 and 2) is the building block
-:func:`mrta_opt.blocks.decompose.decompose`, shared with ``clustered-mmp`` (re-exported here). Each cluster's GA draws from its own stream, ``SeedSequence(seed).spawn(N_a)[cluster]``,
-so the result is the same whatever the number of workers and whatever order they finish in, as
-long as no wall-clock limit (``time_limit``) cuts a GA short.
+Stages 1 and 2 are the building block :func:`mrta_opt.blocks.decompose.decompose` (re-exported
+here), shared with ``clustered-mmp``. Each cluster's GA draws from its own stream,
+``SeedSequence(seed).spawn(N_a)[cluster]``, so the result is the same whatever the number of
+workers and whatever order they finish in, as long as no wall-clock limit (``time_limit``) cuts a
+GA short.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
