@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from mrta_opt.blocks.decompose import decompose
 from mrta_opt.blocks.imitation.dispatch import Plan, plan, plan_partitioned
 from mrta_opt.blocks.imitation.features import check_weights
 from mrta_opt.blocks.imitation.mission import mission_metrics
@@ -131,31 +132,15 @@ def solve_mmp(instance: Instance, *, seed: int = 0, time_limit: float | None = N
 
 
 def cluster_owner(instance: Instance, seed: int = 0) -> tuple[NDArray[np.int64], dict[str, float]]:
-    """The robot owning each task after clustering and assignment, and the stage times.
+    """The robot owning each task after :func:`~mrta_opt.blocks.decompose.decompose`, and the
+    stage times.
 
     ``k = min(N_a, N_t)`` clusters (one per robot; fewer when there are fewer tasks than
     robots), capped at the instance's ``max_tasks_per_robot``.
     """
-    from mrta_opt.blocks.assign import assign_robots, robot_cluster_costs
-    from mrta_opt.blocks.cluster import partition
-
-    n_a, n_t = instance.n_robots, instance.n_tasks
-    k = max(1, min(n_a, n_t))
-    t0 = time.perf_counter()
-    labels = partition(instance.tasks, k, cap=instance.max_tasks_per_robot, seed=seed)
-    t1 = time.perf_counter()
-    cost = robot_cluster_costs(instance.robots, instance.tasks, labels, k)
-    cluster_of_robot = np.asarray(assign_robots(cost), dtype=np.int64)
-    t2 = time.perf_counter()
-    robot_of_cluster = np.full(k, -1, dtype=np.int64)
-    for r, c in enumerate(cluster_of_robot.tolist()):
-        if 0 <= c < k:
-            robot_of_cluster[c] = r
-    owner = robot_of_cluster[labels]
-    if (owner < 0).any():
-        bad = int(np.flatnonzero(owner < 0)[0])
-        raise RuntimeError(f"cluster {labels[bad]} of task {bad} was given to no robot")
-    return owner, {"clustering": t1 - t0, "assigning": t2 - t1}
+    k = max(1, min(instance.n_robots, instance.n_tasks))
+    d = decompose(instance, seed, n_clusters=k)
+    return d.owner, d.stage_times
 
 
 def solve_clustered_mmp(instance: Instance, *, seed: int = 0, time_limit: float | None = None,
