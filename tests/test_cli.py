@@ -175,10 +175,8 @@ def test_writemodel_failing_inside_highs_is_an_error(tmp_path: Path, inst_file: 
     info.model_file naming a file that does not exist."""
     import highspy
 
-    from mrta_opt.blocks.exact import routing
-
     monkeypatch.setattr(highspy.Highs, "writeModel", lambda self, path: highspy.HighsStatus.kError)
-    engine = ["--option", "engine=highs"] if "engine" in routing._EXTRA else []
+    engine = ["--option", "engine=highs"]
     sol = tmp_path / "s.json"
     rc = main(["solve", str(inst_file), "--method", "milp", "--time-limit", "10", *engine,
                "--write-model", str(tmp_path / "m.lp"), "-o", str(sol)])

@@ -38,7 +38,7 @@ CALLS: dict[str, tuple[Callable[[Instance], Any], str]] = {
     "clustered-ls moves=5": (lambda i: solve(i, "clustered-ls", moves=5), "moves"),
     "ortools log_search='a'": (lambda i: solve(i, "ortools", log_search="a"), "log_search"),
     "milp highs_options misspelt": (lambda i: solve(i, "milp", highs_options={"time_limt": 1}),
-                                    "option"),
+                                    "highs_options"),
     "mmp model=5": (lambda i: solve(fire_instance(8, 2, 0), "mmp", model=5), "model"),
     "read_instance(5)": (lambda i: read_instance(5), "file"),  # type: ignore[arg-type]
     "read_solution(None)": (lambda i: read_solution(None), "file"),  # type: ignore[arg-type]

@@ -7,6 +7,7 @@ Held-Karp dynamic programming over subsets.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from pathlib import Path
@@ -17,10 +18,12 @@ import pytest
 from mrta_opt import Instance, paper_case, uniform
 from mrta_opt.blocks.exact import lower_bound, solve_assignment, solve_milp
 from mrta_opt.blocks.exact._highs import threads_for
+from mrta_opt.blocks.exact.options import AssignmentOptions, MilpOptions
 from mrta_opt.core.errors import InfeasibleInstanceError, InputError
 from mrta_opt.core.solution import Solution, evaluate
 from mrta_opt.core.status import Status
-from mrta_opt.methods.registry import solve
+from mrta_opt.core.workers import cores
+from mrta_opt.methods.registry import get_spec, solve
 
 # ---------------------------------------------------------------------------------------------
 # the independent brute force
@@ -269,6 +272,78 @@ def test_unknown_and_bad_options_are_rejected() -> None:
         solve(inst, "milp", write_model="model.txt")
     with pytest.raises(InputError, match="threads"):
         solve(inst, "assignment", threads=0)
+
+
+def test_an_unknown_milp_option_is_refused_with_the_known_ones() -> None:
+    """A misspelt option is refused once, before any solve, and the message lists every option
+    milp has; called directly, solve_milp refuses it the same way."""
+    inst = uniform(5, 2, seed=0)
+    for call in (lambda: solve(inst, "milp", enigne="highs"),
+                 lambda: solve_milp(inst, enigne="highs")):
+        with pytest.raises(InputError) as info:
+            call()
+        assert info.value.field == "option"
+        assert "'enigne' is not an option of milp" in str(info.value)
+        for name in [f.name for f in dataclasses.fields(MilpOptions)]:
+            assert repr(name) in str(info.value)
+    with pytest.raises(InputError, match="'engine' is not an option of assignment"):
+        solve(inst, "assignment", engine="highs")
+
+
+def test_the_declared_defaults_are_the_ones_the_solvers_used() -> None:
+    """Declaring the options changed no default: the gap, the threads (None: n_jobs), the engine,
+    the incumbent heuristic and every branch-and-cut choice are what solve_milp always used."""
+    assert {f.name: f.default for f in dataclasses.fields(MilpOptions)} == {
+        "mip_rel_gap": 1e-4, "threads": None, "write_model": None, "mip_max_nodes": None,
+        "engine": "auto", "flow_every": 0, "scip_params": None, "start_priority": True,
+        "interrupt_infeasible": False, "root_rounds": 200, "heuristic": "ils",
+        "ils_rounds": 20_000, "flow": "auto", "highs_options": None}
+    assert [f.name for f in dataclasses.fields(AssignmentOptions)] == [
+        "mip_rel_gap", "threads", "write_model", "mip_max_nodes"]
+    assert AssignmentOptions().mip_rel_gap == 1e-4
+    assert get_spec("milp").options is MilpOptions
+    assert get_spec("assignment").options is AssignmentOptions
+
+
+def test_threads_default_to_n_jobs_clamped_to_the_cores() -> None:
+    """threads left unset follows n_jobs (-1: every core); any count stops at the cores."""
+    opts = MilpOptions()
+    assert opts.thread_count(1) == 1
+    assert opts.thread_count(-1) == cores()
+    assert MilpOptions(threads=10_000).thread_count(1) == cores()
+    inst = uniform(6, 2, seed=1)
+    assert solve(inst, "assignment", n_jobs=-1).info["threads"] == cores()
+    assert solve(inst, "milp", engine="highs").info["threads"] == 1
+
+
+@pytest.mark.parametrize(("name", "value"), [
+    ("mip_rel_gap", 2.0), ("mip_rel_gap", math.nan), ("threads", 0), ("mip_max_nodes", -1),
+    ("write_model", "model.txt"), ("engine", "cplex"), ("heuristic", "greedy"),
+    ("flow", "sometimes"), ("flow_every", -1), ("root_rounds", 1.5), ("ils_rounds", True),
+    ("start_priority", "yes"), ("interrupt_infeasible", 1), ("scip_params", 5),
+    ("highs_options", ["a"]), ("highs_options", {"time_limt": 1})])
+def test_a_bad_milp_option_value_is_an_input_error_naming_it(name: str, value: object) -> None:
+    """Each option's constraint refuses a bad value with InputError(field=the option)."""
+    with pytest.raises(InputError) as info:
+        MilpOptions.parse("milp", {name: value})
+    assert info.value.field == name
+
+
+def test_a_gap_of_zero_reaches_highs_as_a_float() -> None:
+    """HiGHS refuses an int for its double options; mip_rel_gap=0 still proves the optimum."""
+    assert isinstance(MilpOptions(mip_rel_gap=0).mip_rel_gap, float)
+    res = solve(uniform(6, 2, seed=2), "milp", engine="highs", mip_rel_gap=0)
+    assert res.status is Status.OPTIMAL and res.info["mip_rel_gap"] == 0.0
+
+
+def test_solve_help_lists_the_exact_options() -> None:
+    """``solve --help`` lists milp's and assignment's options with their defaults."""
+    from mrta_opt.cli import methods_help
+
+    text = methods_help()
+    for entry in ("engine='auto'", "heuristic='ils'", "flow_every=0", "mip_rel_gap=0.0001",
+                  "threads=None"):
+        assert entry in text
 
 
 def test_threads_can_change_between_solves() -> None:

@@ -21,7 +21,6 @@ from pathlib import Path
 import pytest
 
 from mrta_opt import Instance, Status, evaluate, solve, uniform
-from mrta_opt.blocks.exact import routing
 from mrta_opt.core import interrupt
 from mrta_opt.core.io import read_solution, write_instance
 
@@ -31,7 +30,7 @@ STOP_WITHIN_S = 2.0
 
 #: The HiGHS branch and cut, where the milp has an engine choice (another engine is added
 #: beside it; it has its own stop hook).
-MILP_HIGHS = {"engine": "highs"} if "engine" in routing._EXTRA else {}
+MILP_HIGHS = {"engine": "highs"}
 
 #: Method -> options for a run that would last far longer than the test without a stop.
 LONG = {

@@ -3,11 +3,24 @@ branch-and-cut (:mod:`mrta_opt.blocks.exact.routing`, SCIP or HiGHS)."""
 
 from __future__ import annotations
 
-from mrta_opt.blocks.exact.routing import solve_milp
-from mrta_opt.methods.spec import MethodSpec, function_method
+from mrta_opt.blocks.exact.options import MilpOptions
+from mrta_opt.blocks.exact.routing import run_milp
+from mrta_opt.core.budget import Budget
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.result import Result
+from mrta_opt.core.solution import Solution
+from mrta_opt.methods.spec import MethodSpec
 
-__all__ = ["SPEC"]
+__all__ = ["SPEC", "MilpOptions"]
 
-SPEC: MethodSpec = function_method(
-    "milp", solve_milp, reproducible=False,
+
+def run(instance: Instance, budget: Budget, options: MilpOptions,
+        warm_start: Solution | None) -> Result:
+    """Branch and cut within the budget; ``budget.n_jobs`` is the default for ``threads``."""
+    return run_milp(instance, options, seed=budget.seed, time_limit=budget.time_limit,
+                    n_jobs=budget.n_jobs, warm_start=warm_start)
+
+
+SPEC: MethodSpec = MethodSpec(
+    "milp", run, options=MilpOptions, reproducible=False,
     summary="the routing optimum by branch-and-cut, with a proven bound (SCIP or HiGHS)")

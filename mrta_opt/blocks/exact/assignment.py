@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from mrta_opt.blocks.exact._highs import no_banner, parse_options, threads_for, unit_scale
+from mrta_opt.blocks.exact._highs import no_banner, threads_for, unit_scale
+from mrta_opt.blocks.exact.options import AssignmentOptions
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.result import Result
@@ -31,7 +32,8 @@ from mrta_opt.core.seeds import HIGHS_SEED_LIMIT, native_seed
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status, from_highs
 
-__all__ = ["nearest_neighbour_order", "solve_assignment"]
+__all__ = ["AssignmentOptions", "nearest_neighbour_order", "run_assignment",
+           "solve_assignment"]
 
 
 def nearest_neighbour_order(instance: Instance, robot: int, tasks: NDArray[np.int64]) -> list[int]:
@@ -67,8 +69,9 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
         an LP with an integral optimum (the constraint matrix is totally unimodular), so HiGHS
         needs no incumbent. The parameter keeps the common method signature.
     **options
-        ``mip_rel_gap``, ``threads``, ``mip_max_nodes``, ``write_model`` (``.mps``/``.lp``, written
-        by HiGHS itself during the solve through its ``write_model_to_file`` option).
+        Checked by :class:`~.options.AssignmentOptions`: ``mip_rel_gap``, ``threads``,
+        ``mip_max_nodes``, ``write_model`` (``.mps``/``.lp``, written by HiGHS itself during
+        the solve through its ``write_model_to_file`` option).
 
     Returns
     -------
@@ -77,16 +80,24 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
         ``info`` has ``assignment_objective``, ``gap`` (HiGHS' MIP gap of eqs. 3-5), ``nodes``,
         ``mip_rel_gap`` and ``ordering``.
     """
+    return run_assignment(instance, AssignmentOptions.parse("assignment", options), seed=seed,
+                          time_limit=time_limit, n_jobs=n_jobs)
+
+
+def run_assignment(instance: Instance, options: AssignmentOptions, *, seed: int = 0,
+                   time_limit: float | None = None, n_jobs: int = 1) -> Result:
+    """:func:`solve_assignment` with its options already parsed (what method ``assignment``
+    runs)."""
     import cvxpy as cp
 
     t0 = time.perf_counter()
-    opts = parse_options(options, n_jobs, {})
+    threads = options.thread_count(n_jobs)
     n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
     if n_t == 0:  # cvxpy cannot build a zero-size variable; the empty allocation is optimal
         return Result("assignment", Status.OPTIMAL, Solution([[] for _ in range(n_a)]),
                       runtime_s=time.perf_counter() - t0,
                       info={"model": "assignment (eqs. 3-5)", "assignment_objective": 0.0,
-                            "gap": 0.0, "nodes": 0, "mip_rel_gap": opts.mip_rel_gap})
+                            "gap": 0.0, "nodes": 0, "mip_rel_gap": options.mip_rel_gap})
     c = np.asarray(instance.robot_task)
     scale = unit_scale(instance)  # exact power of two: HiGHS' absolute tolerances stay meaningful
     x = cp.Variable((n_a, n_t), boolean=True)
@@ -94,15 +105,15 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
     if instance.max_tasks_per_robot is not None:
         constraints.append(cp.sum(x, axis=1) <= cap)
     prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(c * scale, x))), constraints)
-    highs_options: dict[str, Any] = {"mip_rel_gap": opts.mip_rel_gap,
+    highs_options: dict[str, Any] = {"mip_rel_gap": options.mip_rel_gap,
                                      "random_seed": native_seed(seed, HIGHS_SEED_LIMIT),
-                                     "threads": threads_for(opts.threads)}
+                                     "threads": threads_for(threads)}
     if time_limit is not None:
         highs_options["time_limit"] = float(time_limit)
-    if opts.mip_max_nodes is not None:
-        highs_options["mip_max_nodes"] = opts.mip_max_nodes
-    if opts.write_model is not None:
-        highs_options["write_model_file"] = opts.write_model
+    if options.mip_max_nodes is not None:
+        highs_options["mip_max_nodes"] = options.mip_max_nodes
+    if options.write_model is not None:
+        highs_options["write_model_file"] = options.write_model
         highs_options["write_model_to_file"] = True
     t1 = time.perf_counter()
     solver_error = None
@@ -150,16 +161,16 @@ def solve_assignment(instance: Instance, *, seed: int = 0, time_limit: float | N
                                  and math.isfinite(stats.mip_dual_bound) else None),
             "note": "objective of eqs. 3-5 (star distances); not the path cost, not a bound on it",
             "ordering": "nearest neighbour from the robot's start", "gap": gap,
-            "nodes": max(nodes, 0), "mip_rel_gap": opts.mip_rel_gap, "threads": opts.threads,
+            "nodes": max(nodes, 0), "mip_rel_gap": options.mip_rel_gap, "threads": threads,
             "cvxpy_status": str(prob.status), "solver_error": solver_error,
             "solver_warnings": sorted({str(w.message) for w in caught})}
-    if opts.write_model is not None:
+    if options.write_model is not None:
         # HiGHS writes it during the solve and reports nothing if it cannot: look for it (the
         # path was checked before the solve, so this is a disk that failed meanwhile)
-        if not os.path.isfile(opts.write_model):
-            raise InputError("write_model", f"is {opts.write_model!r}; HiGHS did not write the "
+        if not os.path.isfile(options.write_model):
+            raise InputError("write_model", f"is {options.write_model!r}; HiGHS did not write the "
                                             "model there")
-        info["model_file"] = opts.write_model
+        info["model_file"] = options.write_model
     return Result("assignment", status, solution, lower_bound=None,
                   runtime_s=time.perf_counter() - t0, stage_times={"solve": solve_s},
                   info=info)

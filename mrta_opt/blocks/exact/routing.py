@@ -73,13 +73,8 @@ from numpy.typing import NDArray
 
 from mrta_opt.blocks.constructive import nearest_routes
 from mrta_opt.blocks.exact import separation as sep
-from mrta_opt.blocks.exact._highs import (
-    MipOptions,
-    new_highs,
-    parse_options,
-    threads_for,
-    unit_scale,
-)
+from mrta_opt.blocks.exact._highs import new_highs, threads_for, unit_scale
+from mrta_opt.blocks.exact.options import MilpOptions
 from mrta_opt.blocks.exact.separation import Cut
 from mrta_opt.blocks.localsearch import LSParams, improve_routes, route_cost
 from mrta_opt.core.errors import InputError
@@ -89,20 +84,13 @@ from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution, evaluate
 from mrta_opt.core.status import Status
 
-__all__ = ["lower_bound", "solve_milp"]
+__all__ = ["MilpOptions", "lower_bound", "run_milp", "solve_milp"]
 
 _log = logging.getLogger(__name__)
 
 _INT_TOL = 1e-5
 _FLOW_MAX_TASKS = 80
 _VIOL_TOL = 1e-4
-
-_EXTRA = {"engine": (str, "auto"), "flow_every": (int, 0), "scip_params": (dict, None),
-          "start_priority": (bool, True),
-          "interrupt_infeasible": (bool, False), "root_rounds": (int, 200),
-          "heuristic": (str, "ils"), "ils_rounds": (int, 20_000), "flow": (str, "auto"),
-          "highs_options": (dict, None)}
-
 
 @dataclass
 class _Layout:
@@ -596,9 +584,9 @@ def _lp_interrupt(e: Any) -> None:
 
 
 def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int,
-         warm_start: Solution | None, options: dict[str, Any], mip: bool) -> Result:
+         warm_start: Solution | None, opts: MilpOptions, mip: bool) -> Result:
     t0 = time.perf_counter()
-    opts: MipOptions = parse_options(options, n_jobs, _EXTRA)
+    threads = opts.thread_count(n_jobs)
     if instance.n_tasks == 0:  # nothing to model; every route is empty and costs 0
         empty = Solution([[] for _ in range(instance.n_robots)])
         return Result("milp", Status.OPTIMAL, empty if mip else None, lower_bound=0.0,
@@ -606,15 +594,12 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
                       "nodes": 0, "mip_rel_gap": opts.mip_rel_gap})
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     stage: dict[str, float] = {}
-    engine = _engine(opts.extra["engine"])
-    flow_opt = opts.extra["flow"]
-    if flow_opt not in ("auto", "late", "on", "off"):
-        raise InputError("option", f"flow is {flow_opt!r}; expected 'auto', 'late', 'on' or "
-                                   "'off'")
+    engine = _engine(opts.engine)
+    flow_opt = opts.flow
     if engine == "scip":
         if flow_opt not in ("auto", "off"):
-            raise InputError("option", f"flow is {flow_opt!r}, but flow rows belong to engine "
-                                       "'highs'; engine 'scip' separates its cuts in the tree")
+            raise InputError("flow", f"is {flow_opt!r}, but flow rows belong to engine "
+                                     "'highs'; engine 'scip' separates its cuts in the tree")
         flow_opt = "off"
     if flow_opt == "auto":
         # measured (benchmarks/bench_exact.py, 2 threads, shared machine): flow rows on every
@@ -626,7 +611,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
             flow_opt = "on"
         else:
             flow_opt = "off" if warm_start is not None else "late"
-    model = _Model(instance, opts.threads, seed)
+    model = _Model(instance, threads, seed)
     if flow_opt == "on":
         model.add_flow()
     h = model.h
@@ -643,10 +628,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
         if not ev.feasible:
             raise InputError("warm_start", f"is infeasible: {ev.reason}")
         cands.append(("warm_start", [list(r) for r in warm_start.routes]))
-    heuristic = opts.extra["heuristic"]
-    if heuristic not in ("ils", "nearest+ls", "nearest", "none"):
-        raise InputError("option", f"heuristic is {heuristic!r}; expected 'ils', "
-                                   "'nearest+ls', 'nearest' or 'none'")
+    heuristic = opts.heuristic
     if mip and heuristic != "none":
         nr = nearest_routes(instance)
         if heuristic == "nearest+ls":
@@ -663,7 +645,7 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
         # prunes more nodes than the same seconds of branching do
         ils_deadline = min(deadline, time.perf_counter() + 0.1 * (time_limit or math.inf))
         ils, _ = improve_routes(instance, best_routes, np.random.default_rng(seed),
-                                LSParams(ils_iterations=opts.extra["ils_rounds"]),
+                                LSParams(ils_iterations=opts.ils_rounds),
                                 deadline=ils_deadline if math.isfinite(ils_deadline) else None)
         c = model.route_cost(ils)
         if c < best_cost - 1e-9:
@@ -672,12 +654,12 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
 
     t1 = time.perf_counter()
     h.cbSimplexInterrupt.subscribe(_lp_interrupt)
-    lp_bound, rounds = model.root(deadline, opts.extra["root_rounds"])
+    lp_bound, rounds = model.root(deadline, opts.root_rounds)
     stage["root"] = time.perf_counter() - t1
     lb = lp_bound
     info: dict[str, Any] = {"model": "routing", "formulation": "two-index arcs + DFJ/rounded "
                             "capacity cuts", "root_rounds": rounds, "root_bound": lp_bound,
-                            "mip_rel_gap": opts.mip_rel_gap, "threads": opts.threads,
+                            "mip_rel_gap": opts.mip_rel_gap, "threads": threads,
                             "incumbent_source": source}
     if not mip:
         model.flush()
@@ -702,12 +684,12 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
     h.changeColsIntegrality(n_int, np.arange(n_int, dtype=np.int32),
                             np.full(n_int, highspy.HighsVarType.kInteger.value, dtype=np.uint8))
     h.setOptionValue("mip_rel_gap", opts.mip_rel_gap)
-    for key, value in (opts.extra["highs_options"] or {}).items():
+    for key, value in (opts.highs_options or {}).items():
         if h.setOptionValue(str(key), value).name != "kOk":
-            raise InputError("option", f"highs_options: HiGHS rejects {key}={value!r}")
+            raise InputError("highs_options", f"HiGHS rejects {key}={value!r}")
     if opts.mip_max_nodes is not None:
         h.setOptionValue("mip_max_nodes", opts.mip_max_nodes)
-    interrupt = opts.extra["interrupt_infeasible"]
+    interrupt = opts.interrupt_infeasible
     state = {"cuts": 0, "found": 0, "infeasible": 0, "stop": 0}
     found_routes: list[tuple[float, list[list[int]]]] = []
 
@@ -816,21 +798,19 @@ def _run(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int
                   runtime_s=time.perf_counter() - t0, stage_times=stage, info=info)
 
 
-def _engine(name: Any) -> str:
+def _engine(name: str) -> str:
     """The engine an ``engine`` option names; ``"auto"`` is SCIP where it is installed."""
     from mrta_opt.blocks.exact import scip
 
     if name == "auto":
         return "scip" if scip.available() else "highs"
-    if name not in ("scip", "highs"):
-        raise InputError("option", f"engine is {name!r}; expected 'scip', 'highs' or 'auto'")
     if name == "scip" and not scip.available():
-        raise InputError("option", "engine is 'scip', but PySCIPOpt is not installed; "
+        raise InputError("engine", "is 'scip', but PySCIPOpt is not installed; "
                                    "pip install pyscipopt, or use engine='highs'")
-    return str(name)
+    return name
 
 
-def _finish_scip(model: _Model, opts: MipOptions, info: dict[str, Any],
+def _finish_scip(model: _Model, opts: MilpOptions, info: dict[str, Any],
                  stage: dict[str, float], t0: float, t1: float, deadline: float, seed: int,
                  lb: float, best_routes: list[list[int]] | None, best_cost: float,
                  source: str) -> Result:
@@ -840,9 +820,8 @@ def _finish_scip(model: _Model, opts: MipOptions, info: dict[str, Any],
     model.flush()
     out = scip.branch_and_cut(model, incumbent=best_routes, deadline=deadline, seed=seed,
                               mip_rel_gap=opts.mip_rel_gap, node_limit=opts.mip_max_nodes,
-                              flow_every=opts.extra["flow_every"],
-                              scip_params=opts.extra["scip_params"],
-                              start_priority=opts.extra["start_priority"],
+                              flow_every=opts.flow_every, scip_params=opts.scip_params,
+                              start_priority=opts.start_priority,
                               should_stop=stop_requested)
     stage["branch_and_cut"] = time.perf_counter() - t1
     root_cuts = model.n_cuts
@@ -950,6 +929,8 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
     warm_start
         A feasible Solution: the run starts from it and never returns anything worse.
     **options
+        Checked by :class:`~.options.MilpOptions` (an unknown or bad one is an InputError):
+
         - ``mip_rel_gap``: default ``1e-4``; ``optimal`` means proven within it.
         - ``threads``: HiGHS threads (default ``n_jobs``).
         - ``mip_max_nodes``: node limit per MIP round (deterministic, unlike time).
@@ -986,8 +967,16 @@ def solve_milp(instance: Instance, *, seed: int = 0, time_limit: float | None = 
         route set found, the warm start at worst, with the proven bound), or ``no_solution``.
         ``info`` has ``gap``, ``nodes``, ``mip_rel_gap``, ``cuts``, ``root_bound`` and more.
     """
+    return run_milp(instance, MilpOptions.parse("milp", options), seed=seed,
+                    time_limit=time_limit, n_jobs=n_jobs, warm_start=warm_start)
+
+
+def run_milp(instance: Instance, options: MilpOptions, *, seed: int = 0,
+             time_limit: float | None = None, n_jobs: int = 1,
+             warm_start: Solution | None = None) -> Result:
+    """:func:`solve_milp` with its options already parsed (what method ``milp`` runs)."""
     return _scaled_run(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
-                       warm_start=warm_start, options=dict(options), mip=True)
+                       warm_start=warm_start, opts=options, mip=True)
 
 
 def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1) -> float:

@@ -35,6 +35,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -83,7 +84,7 @@ def _require() -> Any:
     try:
         import pyscipopt
     except ImportError:
-        raise InputError("option", "engine is 'scip', but PySCIPOpt is not installed; "
+        raise InputError("engine", "is 'scip', but PySCIPOpt is not installed; "
                                    "pip install pyscipopt, or use engine='highs'") from None
     return pyscipopt
 
@@ -266,7 +267,7 @@ def _poll_class(pyscipopt: Any) -> type:
 def branch_and_cut(model: RoutingModel, *, incumbent: list[list[int]] | None, deadline: float,
                    seed: int, mip_rel_gap: float, node_limit: int | None,
                    flow_every: int = 0, start_priority: bool = True,
-                   scip_params: dict[str, Any] | None = None,
+                   scip_params: Mapping[str, Any] | None = None,
                    should_stop: Any = None) -> ScipOutcome:
     """Solve the routing model of ``model`` with SCIP, on its arcs not fixed to 0.
 
@@ -327,7 +328,7 @@ def branch_and_cut(model: RoutingModel, *, incumbent: list[list[int]] | None, de
 def _solve(m: Any, pyscipopt: Any, ExprCons: Any, model: RoutingModel,
            live: NDArray[np.int64], *, incumbent: list[list[int]] | None, deadline: float,
            seed: int, mip_rel_gap: float, node_limit: int | None, flow_every: int,
-           start_priority: bool, scip_params: dict[str, Any] | None,
+           start_priority: bool, scip_params: Mapping[str, Any] | None,
            should_stop: Any) -> ScipOutcome:
     """Build the SCIP model ``m`` on the ``live`` arcs and solve it (see branch_and_cut)."""
     lay, h = model.lay, model.h
@@ -344,8 +345,7 @@ def _solve(m: Any, pyscipopt: Any, ExprCons: Any, model: RoutingModel,
         try:
             m.setParam(str(key), value)
         except (KeyError, LookupError, TypeError, ValueError, Exception) as exc:
-            raise InputError("option", f"scip_params: SCIP rejects {key}={value!r} "
-                                       f"({exc})") from None
+            raise InputError("scip_params", f"SCIP rejects {key}={value!r} ({exc})") from None
     x = m.addMatrixVar((len(live),), vtype="B", name="a", obj=model.cost[live])
     var_list = list(x.flatten())
     pos = np.full(lay.n_arcs, -1, dtype=np.int64)
