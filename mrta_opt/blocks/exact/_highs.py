@@ -18,7 +18,7 @@ from typing import Any
 
 from mrta_opt.core.instance import Instance
 
-__all__ = ["new_highs", "no_banner", "threads_for", "unit_scale"]
+__all__ = ["new_highs", "no_banner", "scale_for_longest", "threads_for", "unit_scale"]
 
 _SCHEDULER_THREADS: int | None = None
 
@@ -79,8 +79,13 @@ def unit_scale(instance: Instance) -> float:
     is scale-invariant and a power-of-two factor is exact in floating point, so the model is
     solved in these units and its bound is scaled back.
     """
-    longest = max(float(instance.robot_task.max(initial=0.0)),
-                  float(instance.task_task.max(initial=0.0)))
+    return scale_for_longest(max(float(instance.robot_task.max(initial=0.0)),
+                                 float(instance.task_task.max(initial=0.0))))
+
+
+def scale_for_longest(longest: float) -> float:
+    """:func:`unit_scale` of an instance whose longest arc is ``longest`` (the lower bound finds
+    that arc without the ``N_t x N_t`` matrix)."""
     if longest == 0.0 or 1.0 <= longest <= 1e6:
         return 1.0
     return float(2.0 ** (9 - math.floor(math.log2(longest))))

@@ -98,7 +98,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
-from mrta_opt.blocks.exact._highs import new_highs, threads_for
+from mrta_opt.blocks.exact._highs import new_highs, scale_for_longest, threads_for
 from mrta_opt.core import interrupt
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
@@ -198,10 +198,8 @@ def _longest_task_arc(tasks: NDArray[_F64]) -> float:
 
 def _unit_scale(instance: Instance) -> float:
     """:func:`._highs.unit_scale` without building the ``N_t x N_t`` distance matrix."""
-    longest = max(float(instance.robot_task.max(initial=0.0)), _longest_task_arc(instance.tasks))
-    if longest == 0.0 or 1.0 <= longest <= 1e6:
-        return 1.0
-    return float(2.0 ** (9 - math.floor(math.log2(longest))))
+    return scale_for_longest(max(float(instance.robot_task.max(initial=0.0)),
+                                 _longest_task_arc(instance.tasks)))
 
 
 def _hilbert_order(pts: NDArray[_F64], bits: int = 16) -> NDArray[_I64]:
