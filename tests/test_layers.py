@@ -17,7 +17,7 @@ import mrta_opt
 PACKAGE = Path(mrta_opt.__file__).parent
 LAYERS = ("core", "blocks", "methods", "experiments")
 #: Modules at the top of the package, above every layer: the command lines and the face.
-TOP = {"mrta_opt", "mrta_opt.cli", "mrta_opt.__main__", "mrta_opt.compare"}
+TOP = {"mrta_opt", "mrta_opt.cli", "mrta_opt.__main__", "mrta_opt.compare", "mrta_opt.testing"}
 
 
 def _name(path: Path) -> str:

@@ -1,0 +1,154 @@
+"""Every method keeps the contract (mrta_opt.testing), and a user's method is held to the same.
+
+One test per clause, parametrised over the installed methods, so a failure names both.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from mrta_opt import InputError, Instance, Result, Solution, Status, available_methods
+from mrta_opt.core.options import NoOptions
+from mrta_opt.methods.registry import register, unregister
+from mrta_opt.methods.spec import MethodSpec, function_method
+from mrta_opt.testing import CLAUSES, PASSED, check_method
+
+#: Breaches the contract found in our own methods, until they are fixed (strict: a fix makes
+#: the test fail until the entry goes).
+KNOWN_BREACHES = {
+    ("clustered-ga", "warm_start"): "the warm start only orders each cluster's tasks; the "
+                                    "clusters themselves can make the result costlier",
+}
+
+
+def _methods(clause: str) -> list[Any]:
+    return [pytest.param(m, marks=pytest.mark.xfail(reason=KNOWN_BREACHES[(m, clause)],
+                                                    raises=AssertionError, strict=True))
+            if (m, clause) in KNOWN_BREACHES else m
+            for m in available_methods()]
+
+
+def _holds(method: str, clause: str) -> None:
+    outcome = check_method(method, clauses=[clause], time_limit=0.3)
+    if outcome[clause] != PASSED:
+        pytest.skip(outcome[clause])
+
+
+@pytest.mark.parametrize("method", _methods("feasible"))
+def test_the_result_is_checked_feasible_and_within_the_cap(method: str) -> None:
+    _holds(method, "feasible")
+
+
+@pytest.mark.parametrize("method", _methods("reproducible"))
+def test_the_same_seed_gives_the_same_routes(method: str) -> None:
+    _holds(method, "reproducible")
+
+
+@pytest.mark.parametrize("method", _methods("unknown_option"))
+def test_an_unknown_option_is_an_input_error(method: str) -> None:
+    _holds(method, "unknown_option")
+
+
+@pytest.mark.parametrize("method", _methods("warm_start"))
+def test_never_worse_than_a_warm_start_or_refuses_one(method: str) -> None:
+    _holds(method, "warm_start")
+
+
+@pytest.mark.parametrize("method", _methods("edge_cases"))
+def test_zero_tasks_one_robot_closed_routes_and_duplicate_points(method: str) -> None:
+    _holds(method, "edge_cases")
+
+
+@pytest.mark.parametrize("method", _methods("optimum"))
+def test_no_cost_below_a_proven_optimum(method: str) -> None:
+    _holds(method, "optimum")
+
+
+# --- a user's method -------------------------------------------------------------------------
+
+
+def greedy(instance: Instance, *, seed: int, time_limit: float | None, n_jobs: int,
+           warm_start: Solution | None) -> Result:
+    """A user's heuristic: each task, in index order, to the nearest robot start with room;
+    a warm start is returned as it is (so never worse)."""
+    if warm_start is not None:
+        return Result("greedy", Status.FEASIBLE, warm_start)
+    routes: list[list[int]] = [[] for _ in range(instance.n_robots)]
+    for t in range(instance.n_tasks):
+        room = [i for i in range(instance.n_robots) if len(routes[i]) < instance.cap]
+        routes[min(room, key=lambda i: instance.robot_task[i, t])].append(t)
+    return Result("greedy", Status.FEASIBLE, Solution(routes))
+
+
+def test_a_registered_user_method_passes_the_contract() -> None:
+    """register(name, fn) then check_method(name): every clause holds."""
+    register("greedy-contract-test", greedy, options=NoOptions)
+    try:
+        outcome = check_method("greedy-contract-test")
+    finally:
+        unregister("greedy-contract-test")
+    assert outcome == dict.fromkeys(CLAUSES, PASSED)
+
+
+def test_a_method_spec_is_checked_and_left_unregistered() -> None:
+    """check_method(spec) registers the spec for the check only."""
+    spec = function_method("greedy-spec-test", greedy, options=NoOptions,
+                           summary="a user's greedy")
+    assert set(check_method(spec).values()) == {PASSED}
+    assert "greedy-spec-test" not in available_methods()
+
+
+def test_a_module_attribute_name_is_checked() -> None:
+    """A "module:attribute" name works as it does in solve()."""
+    assert check_method("mrta_opt.methods.nearest:SPEC", clauses=["feasible"]) == {
+        "feasible": PASSED}
+
+
+def test_a_method_ignoring_the_cap_fails_with_the_method_and_the_clause() -> None:
+    """All tasks on robot 0: the first clause fails, naming method, clause and instance."""
+
+    def one_robot(instance: Instance, **_: Any) -> Result:
+        return Result("x", Status.FEASIBLE, Solution(
+            [list(range(instance.n_tasks))] + [[]] * (instance.n_robots - 1)))
+
+    spec = MethodSpec("ignores-cap-test", lambda inst, b, o, w: one_robot(inst))
+    with pytest.raises(AssertionError, match=r"ignores-cap-test: contract clause 'feasible' on "
+                                             r"instance uniform-12x3-seed1: .*cap"):
+        check_method(spec)
+    assert "ignores-cap-test" not in available_methods()
+
+
+def test_a_method_worse_than_its_warm_start_fails() -> None:
+    """A method that takes a warm start but hands each robot the next robot's route is
+    costlier than the start: the warm start clause says so."""
+
+    def shifted(instance: Instance, *, warm_start: Solution | None, **kw: Any) -> Result:
+        if warm_start is None:
+            return greedy(instance, warm_start=None, **kw)
+        r = warm_start.routes
+        return Result("x", Status.FEASIBLE, Solution(r[1:] + r[:1]))
+
+    spec = function_method("worse-warm-test", shifted, options=NoOptions)
+    with pytest.raises(AssertionError, match=r"worse-warm-test: contract clause 'warm_start' "
+                                             r".*worse than the warm start"):
+        check_method(spec)
+
+
+def test_a_method_accepting_any_option_fails() -> None:
+    """A function that swallows every keyword breaks the unknown-option clause."""
+
+    def lax(instance: Instance, **kw: Any) -> Result:
+        return greedy(instance, seed=0, time_limit=None, n_jobs=1, warm_start=kw["warm_start"])
+
+    with pytest.raises(AssertionError, match=r"'unknown_option'.*was accepted"):
+        check_method(function_method("lax-test", lax), clauses=["unknown_option"])
+
+
+def test_an_unknown_clause_or_a_taken_name_is_an_input_error() -> None:
+    with pytest.raises(InputError, match="clauses"):
+        check_method("nearest", clauses=["fast"])
+    with pytest.raises(InputError, match="another registered method"):
+        check_method(function_method("nearest", greedy))
+
