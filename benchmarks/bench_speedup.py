@@ -1,6 +1,6 @@
 """The paper's speedup experiment (Tables 2 and 3, issue 5): clustered GA vs non-clustering GA.
 
-For each Table 1 case and seed, :func:`mrta_opt.methods.ga.speedup_experiment` runs the
+For each Table 1 case and seed, :func:`mrta_opt.experiments.speedup.speedup_experiment` runs the
 clustered GA, then the non-clustering GA until its cost reaches the clustered GA's cost or
 ``--cap`` seconds pass, both in this process. Prints both times and costs, whether the target
 was reached, and the speedup (non-clustering time / clustered time; a lower bound, marked ``>=``,
@@ -18,7 +18,7 @@ import statistics
 import time
 
 from mrta_opt import paper_case
-from mrta_opt.methods.ga import speedup_experiment
+from mrta_opt.experiments.speedup import speedup_experiment
 from mrta_opt.methods.registry import solve
 
 

@@ -12,13 +12,13 @@ from hypothesis import strategies as st
 
 from mrta_opt import InputError, evaluate, paper_case, uniform
 from mrta_opt.core.solution import Solution
+from mrta_opt.experiments.speedup import speedup_experiment
 from mrta_opt.methods.ga import (
     ca_crossover,
     ca_mutation,
     decode,
     random_counts,
     solve_ga,
-    speedup_experiment,
     total_cost,
 )
 from mrta_opt.methods.registry import solve

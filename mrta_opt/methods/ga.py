@@ -1,4 +1,5 @@
-"""The non-clustering GA of the paper's section 4, and the speedup experiment of Tables 2 and 3.
+"""The non-clustering GA of the paper's section 4 (the speedup experiment of Tables 2 and 3 that
+runs it to the clustered GA's cost: :mod:`mrta_opt.experiments.speedup`).
 
 Chromosome (Fig. 2): two parts. ``CA`` holds ``N_a`` counts, ``CA_i`` tasks for robot ``i``, each
 in ``[0, L_t]`` and summing to ``N_t``. ``CT`` is a permutation of all ``N_t`` tasks, cut into
@@ -62,7 +63,6 @@ __all__ = ["SPEC",
     "decode",
     "random_counts",
     "solve_ga",
-    "speedup_experiment",
     "total_cost",
 ]
 
@@ -479,68 +479,6 @@ def solve_ga(
                   runtime_s=time.perf_counter() - t0, seed=seed,
                   stage_times={"algorithm": time.perf_counter() - t0},
                   history=tuple((int(hn[i]), float(hb[i])) for i in idx), info=info)
-
-
-def speedup_experiment(
-    instance: Instance,
-    seed: int = 0,
-    *,
-    cap_s: float = 60.0,
-    n_jobs: int = 1,
-    params: GAParams | Mapping[str, Any] | None = None,
-    ga_params: GAParams | Mapping[str, Any] | None = None,
-    restart_after: int | None = 300,
-) -> dict[str, Any]:
-    """The paper's Tables 2-3 experiment on one instance: clustered GA, then the GA to its cost.
-
-    Both run in this process, one after the other, through :func:`mrta_opt.solve` (so
-    both answers pass the independent check). The non-clustering GA stops when its best cost
-    reaches the clustered GA's cost, or after ``cap_s`` seconds. ``params`` go to the clustered
-    GA, ``ga_params`` and ``restart_after`` to the non-clustering one (defaults
-    :data:`NC_PARAMS` and restarts after 300 stagnant generations: without them this GA
-    stalls for good a few per cent above the clustered cost and never reaches the target, so
-    the experiment would only measure the cap; ``restart_after=None`` runs the plain GA).
-
-    Returns
-    -------
-    dict
-        ``clustered_cost``, ``clustered_time_s`` (its whole runtime), the three stage times,
-        ``ga_cost``, ``ga_time_s``, ``target_reached``, ``speedup`` = ``ga_time_s /
-        clustered_time_s`` (a lower bound on the true ratio when the target was not reached:
-        ``speedup_is_lower_bound``), ``cap_s``, NFE of both, instance name and seed.
-    """
-    from mrta_opt.methods.registry import solve
-
-    if not (isinstance(cap_s, int | float) and math.isfinite(cap_s) and cap_s > 0):
-        raise InputError("cap_s", f"is {cap_s!r}; expected a positive number of seconds")
-    rc = solve(instance, "clustered-ga", seed=seed, n_jobs=n_jobs, params=params)
-    assert rc.cost is not None
-    rg = solve(instance, "ga", seed=seed, time_limit=float(cap_s), params=ga_params,
-               target=rc.cost, restart_after=restart_after)
-    assert rg.cost is not None
-    reached = bool(rg.info.get("target_reached"))
-    return {
-        "instance": instance.name,
-        "n_tasks": instance.n_tasks,
-        "n_robots": instance.n_robots,
-        "seed": seed,
-        "clustered_cost": rc.cost,
-        "clustered_time_s": rc.runtime_s,
-        "clustering_s": rc.stage_times.get("clustering"),
-        "assigning_s": rc.stage_times.get("assigning"),
-        "algorithm_s": rc.stage_times.get("algorithm"),
-        "clustered_nfe": rc.info.get("nfe"),
-        "ga_cost": rg.cost,
-        "ga_time_s": rg.runtime_s,
-        "ga_nfe": rg.info.get("nfe"),
-        "ga_iterations": rg.info.get("iterations"),
-        "ga_restarts": rg.info.get("restarts"),
-        "target_reached": reached,
-        "speedup": rg.runtime_s / rc.runtime_s if rc.runtime_s > 0 else math.inf,
-        "speedup_is_lower_bound": not reached,
-        "cap_s": float(cap_s),
-        "cost_ratio": rg.cost / rc.cost if rc.cost > 0 else math.nan,
-    }
 
 
 SPEC: MethodSpec = function_method(

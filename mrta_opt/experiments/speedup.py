@@ -1,0 +1,82 @@
+"""The paper's speedup experiment (Tables 2 and 3): the clustered GA, then the GA to its cost.
+
+An experiment, not a method: it runs two registered methods one after the other through
+:func:`mrta_opt.solve`. ``benchmarks/bench_speedup.py`` prints it per case and seed; the harness
+(:mod:`mrta_opt.experiments.compare`) runs the same pair (the ``ga`` row gets the
+``clustered-ga`` row's cost as ``target``) as cached units of its own and derives the speedup
+column from the two rows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from mrta_opt.blocks.ga.clustered import GAParams
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.methods.registry import solve
+
+__all__ = ["speedup_experiment"]
+
+
+def speedup_experiment(
+    instance: Instance,
+    seed: int = 0,
+    *,
+    cap_s: float = 60.0,
+    n_jobs: int = 1,
+    params: GAParams | Mapping[str, Any] | None = None,
+    ga_params: GAParams | Mapping[str, Any] | None = None,
+    restart_after: int | None = 300,
+) -> dict[str, Any]:
+    """The paper's Tables 2-3 experiment on one instance: clustered GA, then the GA to its cost.
+
+    Both run in this process, one after the other, through :func:`mrta_opt.solve` (so
+    both answers pass the independent check). The non-clustering GA stops when its best cost
+    reaches the clustered GA's cost, or after ``cap_s`` seconds. ``params`` go to the clustered
+    GA, ``ga_params`` and ``restart_after`` to the non-clustering one (defaults
+    :data:`mrta_opt.methods.ga.NC_PARAMS` and restarts after 300 stagnant generations: without
+    them this GA stalls for good a few per cent above the clustered cost and never reaches the
+    target, so the experiment would only measure the cap; ``restart_after=None`` runs the plain
+    GA).
+
+    Returns
+    -------
+    dict
+        ``clustered_cost``, ``clustered_time_s`` (its whole runtime), the three stage times,
+        ``ga_cost``, ``ga_time_s``, ``target_reached``, ``speedup`` = ``ga_time_s /
+        clustered_time_s`` (a lower bound on the true ratio when the target was not reached:
+        ``speedup_is_lower_bound``), ``cap_s``, NFE of both, instance name and seed.
+    """
+    if not (isinstance(cap_s, int | float) and math.isfinite(cap_s) and cap_s > 0):
+        raise InputError("cap_s", f"is {cap_s!r}; expected a positive number of seconds")
+    rc = solve(instance, "clustered-ga", seed=seed, n_jobs=n_jobs, params=params)
+    assert rc.cost is not None
+    rg = solve(instance, "ga", seed=seed, time_limit=float(cap_s), params=ga_params,
+               target=rc.cost, restart_after=restart_after)
+    assert rg.cost is not None
+    reached = bool(rg.info.get("target_reached"))
+    return {
+        "instance": instance.name,
+        "n_tasks": instance.n_tasks,
+        "n_robots": instance.n_robots,
+        "seed": seed,
+        "clustered_cost": rc.cost,
+        "clustered_time_s": rc.runtime_s,
+        "clustering_s": rc.stage_times.get("clustering"),
+        "assigning_s": rc.stage_times.get("assigning"),
+        "algorithm_s": rc.stage_times.get("algorithm"),
+        "clustered_nfe": rc.info.get("nfe"),
+        "ga_cost": rg.cost,
+        "ga_time_s": rg.runtime_s,
+        "ga_nfe": rg.info.get("nfe"),
+        "ga_iterations": rg.info.get("iterations"),
+        "ga_restarts": rg.info.get("restarts"),
+        "target_reached": reached,
+        "speedup": rg.runtime_s / rc.runtime_s if rc.runtime_s > 0 else math.inf,
+        "speedup_is_lower_bound": not reached,
+        "cap_s": float(cap_s),
+        "cost_ratio": rg.cost / rc.cost if rc.cost > 0 else math.nan,
+    }
