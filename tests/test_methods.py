@@ -1,4 +1,6 @@
-"""The registry's solve(): every answer is checked independently before it is reported."""
+"""The registry's solve(): every answer is checked independently before it is reported.
+
+What every method must do (tests/test_contract.py, mrta_opt.testing) is not repeated here."""
 
 from __future__ import annotations
 
@@ -14,13 +16,6 @@ def test_nearest_is_registered_and_checked(case1: Instance) -> None:
     res = solve(case1, "nearest")
     assert res.checked and res.status is Status.FEASIBLE
     assert res.cost is not None and res.cost > 0
-
-
-def test_zero_tasks_is_trivially_optimal() -> None:
-    """An instance without tasks costs 0 and is optimal, whatever the method."""
-    res = solve(Instance([[0, 0], [1, 1]], []), "nearest")
-    assert res.status is Status.OPTIMAL and res.cost == 0.0
-    assert res.solution == Solution([[], []])
 
 
 def test_a_method_returning_an_infeasible_solution_is_caught(case1: Instance) -> None:
@@ -84,14 +79,6 @@ def test_warm_start_as_plain_lists_and_non_instance(tiny: Instance, case1: Insta
     with pytest.raises(InputError) as info:
         solve("inst.json", "nearest")  # type: ignore[arg-type]
     assert info.value.field == "instance"
-
-
-@pytest.mark.parametrize("method", ["nearest", "assignment"])
-def test_warm_start_is_refused_by_methods_that_ignore_it(tiny: Instance, method: str) -> None:
-    """A method that cannot use a starting solution says so instead of ignoring it."""
-    start = solve(tiny, "nearest").solution
-    with pytest.raises(InputError, match="does not use one"):
-        solve(tiny, method, warm_start=start)
 
 
 #: Short limits, so that every method finishes in a moment on the tiny instance.
