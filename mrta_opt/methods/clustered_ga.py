@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -36,21 +37,64 @@ from mrta_opt.blocks.ga.termination import (
     default_rule,
 )
 from mrta_opt.core import interrupt
-from mrta_opt.core.errors import InputError
+from mrta_opt.core.budget import Budget
 from mrta_opt.core.instance import Instance
+from mrta_opt.core.options import Options, option
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status
-from mrta_opt.core.workers import check_n_jobs, n_workers
-from mrta_opt.methods.spec import MethodSpec, function_method
+from mrta_opt.core.validate import Anything, OrNone, Whole
+from mrta_opt.core.workers import n_workers
+from mrta_opt.methods.spec import MethodSpec
 
-__all__ = ["SPEC", "Decomposition", "decompose", "solve_clustered_ga"]
+__all__ = ["SPEC", "ClusteredGAOptions", "Decomposition", "GAParamsCheck", "decompose",
+           "solve_clustered_ga"]
 
 #: Below this many tasks the GA stage runs in-process even when workers are allowed: starting or
 #: feeding a process pool costs more than the GAs themselves (case 5, 200 tasks, takes ~0.1 s).
 PARALLEL_MIN_TASKS = 1000
 
-_OPTIONS = ("n_init", "stop", "max_iterations", "no_improvement", "parallel_min_tasks")
+
+@dataclass(frozen=True)
+class GAParamsCheck:
+    """GA parameters: a :class:`~mrta_opt.blocks.ga.clustered.GAParams` or a mapping of its
+    fields (the command line's JSON object), made a ``GAParams`` once."""
+
+    def describe(self) -> str:
+        return "GAParams, or a mapping of its fields"
+
+    def check(self, name: str, value: Any) -> GAParams:
+        return as_params(value)
+
+
+def _is_executor(value: Any) -> bool:
+    return callable(getattr(value, "submit", None))
+
+
+#: What ``params``, ``stop`` and ``executor`` accept (a lower level uses them as they are).
+PARAMS = OrNone(GAParamsCheck())
+CRITERION = OrNone(Anything("a stopping criterion", callable))
+EXECUTOR = OrNone(Anything("an object with submit()", _is_executor))
+
+
+@dataclass(frozen=True)
+class ClusteredGAOptions(Options):
+    """Options of ``clustered-ga``."""
+
+    # option() returns a dataclasses.field, whatever ruff infers from the annotation
+    params: GAParams | None = option(  # noqa: RUF009
+        None, PARAMS, "the GA's parameters (None: GAParams' defaults)")
+    n_init: int = option(10, Whole(1), "k-means restarts")
+    stop: Criterion | None = option(  # noqa: RUF009
+        None, CRITERION, "a criterion replacing the fitted polynomial rule")
+    max_iterations: int | None = option(None, OrNone(Whole(1)),
+                                        "also stop each GA after this many generations")
+    no_improvement: int | None = option(None, OrNone(Whole(1)),
+                                        "also stop after this many generations without gain")
+    parallel_min_tasks: int = option(PARALLEL_MIN_TASKS, Whole(0),
+                                     "fewer tasks run in-process, whatever n_jobs says")
+    executor: Any = option(  # noqa: RUF009
+        None, EXECUTOR, "run the GA stage on this executor (concurrent.futures, dask)")
 
 
 def _route_job(
@@ -125,6 +169,9 @@ def solve_clustered_ga(
 ) -> Result:
     """Method ``clustered-ga``: k-means, OR-Tools assignment, then the paper's GA per cluster.
 
+    The same as ``mrta_opt.solve(instance, "clustered-ga", ...)`` without the independent check
+    (and without checking ``warm_start``); options are those of :class:`ClusteredGAOptions`.
+
     Parameters
     ----------
     instance
@@ -159,35 +206,33 @@ def solve_clustered_ga(
         Status ``feasible``, ``stage_times`` with ``clustering``, ``assigning`` and ``algorithm``,
         ``history`` the summed ``(nfe, best_cost)`` over the clusters, generation by generation.
     """
-    t_start = time.perf_counter()
-    unknown = sorted(set(options) - set(_OPTIONS))
-    if unknown:
-        raise InputError("option", f"{unknown[0]!r} is not an option of clustered-ga; expected "
-                         f"one of {list(_OPTIONS)}")
-    prm = as_params(params)
-    n_init = options.get("n_init", 10)
-    min_tasks = options.get("parallel_min_tasks", PARALLEL_MIN_TASKS)
-    if isinstance(min_tasks, bool) or not isinstance(min_tasks, int) or min_tasks < 0:
-        raise InputError("parallel_min_tasks", f"is {min_tasks!r}; expected a whole number >= 0")
-    check_n_jobs(n_jobs)
-    if executor is not None and not callable(getattr(executor, "submit", None)):
-        raise InputError("executor", f"is {executor!r:.60}; expected an object with submit()")
+    budget = Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs)
+    opts = ClusteredGAOptions.parse("clustered-ga",
+                                    {"executor": executor, "params": params, **options})
+    return _run(instance, budget, opts, warm_start)
 
-    stop_given = options.get("stop")
-    if stop_given is not None:
-        if not callable(stop_given):
-            raise InputError("stop", f"is {stop_given!r:.60}; expected a stopping criterion")
-        base: Criterion = stop_given
+
+def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
+         warm_start: Solution | None) -> Result:
+    """``SPEC.run``: :func:`solve_clustered_ga` with a checked budget and options."""
+    t_start = time.perf_counter()
+    seed, time_limit, n_jobs = budget.seed, budget.time_limit, budget.n_jobs
+    prm = as_params(opts.params)
+    min_tasks = opts.parallel_min_tasks
+    executor = opts.executor
+
+    if opts.stop is not None:
+        base: Criterion = opts.stop
         rule_source = "option stop"
     else:
         base, rule_source = default_rule()
     crits: list[Criterion] = [base]
-    if options.get("max_iterations") is not None:
-        crits.append(MaxIterations(options["max_iterations"]))
-    if options.get("no_improvement") is not None:
-        crits.append(NoImprovement(options["no_improvement"]))
+    if opts.max_iterations is not None:
+        crits.append(MaxIterations(opts.max_iterations))
+    if opts.no_improvement is not None:
+        crits.append(NoImprovement(opts.no_improvement))
 
-    dec = decompose(instance, seed, n_init=n_init)
+    dec = decompose(instance, seed, n_init=opts.n_init)
 
     t_alg = time.perf_counter()
     n_a = instance.n_robots
@@ -267,6 +312,8 @@ def solve_clustered_ga(
     )
 
 
-SPEC: MethodSpec = function_method(
-    "clustered-ga", solve_clustered_ga, summary="the paper: k-means, robots to clusters by "
-    "linear assignment, a GA per cluster in parallel, the fitted stopping rule")
+# no default time limit: the fitted rule stops every GA, so a seed fixes the routes
+SPEC: MethodSpec = MethodSpec(
+    "clustered-ga", _run, options=ClusteredGAOptions, takes_warm_start=True,
+    default_time_limit=None, reproducible=True, summary="the paper: k-means, robots to clusters "
+    "by linear assignment, a GA per cluster in parallel, the fitted stopping rule")

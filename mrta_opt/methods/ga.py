@@ -29,13 +29,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from mrta_opt.blocks.ga.clustered import GAParams, _survivors, as_params
+from mrta_opt.blocks.ga.clustered import GAParams, _survivors
 from mrta_opt.blocks.ga.operators import mutate, pmx_cut, tournament, two_points
 from mrta_opt.blocks.ga.termination import (
     Criterion,
@@ -50,14 +51,18 @@ from mrta_opt.blocks.ga.termination import (
     safe_steps,
 )
 from mrta_opt.core import interrupt
-from mrta_opt.core.errors import InputError
+from mrta_opt.core.budget import Budget
 from mrta_opt.core.instance import Instance
+from mrta_opt.core.options import Options, option
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status
-from mrta_opt.methods.spec import MethodSpec, function_method
+from mrta_opt.core.validate import Interval, OrNone, Whole
+from mrta_opt.methods.clustered_ga import CRITERION, PARAMS
+from mrta_opt.methods.spec import MethodSpec
 
 __all__ = ["SPEC",
+    "GAOptions",
     "ca_crossover",
     "ca_mutation",
     "decode",
@@ -66,13 +71,31 @@ __all__ = ["SPEC",
     "total_cost",
 ]
 
-_OPTIONS = ("target", "stop", "max_iterations", "no_improvement", "ca_probability",
-            "restart_after")
-
 #: Defaults of this GA: more mutants than the clustered GA, since one population searches the
 #: whole instance (measured on Table 1 cases 1-2: the clustered defaults stall far above the
 #: clustered GA's cost); no iteration ceiling of its own, the criteria bound the run.
 NC_PARAMS = GAParams(population=60, mutation_rate=2.0, max_iterations=10**9)
+
+
+@dataclass(frozen=True)
+class GAOptions(Options):
+    """Options of ``ga``."""
+
+    # option() returns a dataclasses.field, whatever ruff infers from the annotation
+    params: GAParams | None = option(  # noqa: RUF009
+        None, PARAMS, "the GA's parameters (None: NC_PARAMS, this GA's own defaults)")
+    target: float | None = option(None, OrNone(Interval()),
+                                  "stop once the best cost is at most this")
+    stop: Criterion | None = option(  # noqa: RUF009
+        None, CRITERION, "a criterion replacing the fitted rule (which a target replaces)")
+    max_iterations: int | None = option(None, OrNone(Whole(1)),
+                                        "also stop after this many generations")
+    no_improvement: int | None = option(None, OrNone(Whole(1)),
+                                        "also stop after this many generations without gain")
+    ca_probability: float = option(0.2, Interval(0, 1),
+                                   "chance a crossover or mutation acts on CA, not CT")
+    restart_after: int | None = option(None, OrNone(Whole(1)),
+                                       "a fresh population after this many stagnant generations")
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -344,41 +367,36 @@ def solve_ga(
         Status ``feasible``; ``info`` holds ``target``, ``target_reached``, ``stopped_by``,
         ``iterations`` and ``nfe``; ``history`` the ``(nfe, best_cost)`` curve (Fig. 6).
     """
+    budget = Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs)
+    return _run(instance, budget, GAOptions.parse("ga", {"params": params, **options}),
+                warm_start)
+
+
+def _run(instance: Instance, budget: Budget, opts: GAOptions,
+         warm_start: Solution | None) -> Result:
+    """``SPEC.run``: :func:`solve_ga` with a checked budget and options."""
     t0 = time.perf_counter()
-    unknown = sorted(set(options) - set(_OPTIONS))
-    if unknown:
-        raise InputError("option", f"{unknown[0]!r} is not an option of ga; expected one of "
-                         f"{list(_OPTIONS)}")
-    prm = NC_PARAMS if params is None else as_params(params)
-    p_ca = options.get("ca_probability", 0.2)
-    if isinstance(p_ca, bool) or not isinstance(p_ca, int | float) or not 0 <= p_ca <= 1:
-        raise InputError("ca_probability", f"is {p_ca!r}; expected a number in [0, 1]")
-    restart_after = options.get("restart_after")
-    if restart_after is not None and (isinstance(restart_after, bool)
-                                      or not isinstance(restart_after, int) or restart_after < 1):
-        raise InputError("restart_after", f"is {restart_after!r}; expected a whole number >= 1")
-    target = options.get("target")
-    if target is not None and (isinstance(target, bool) or not isinstance(target, int | float)
-                               or not math.isfinite(target)):
-        raise InputError("target", f"is {target!r}; expected a finite number")
+    seed, time_limit = budget.seed, budget.time_limit
+    prm = NC_PARAMS if opts.params is None else opts.params
+    p_ca = opts.ca_probability
+    restart_after = opts.restart_after
+    target = opts.target
     n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
 
     crits: list[Criterion] = []
     rule_source = ""
-    if options.get("stop") is not None:
-        if not callable(options["stop"]):
-            raise InputError("stop", f"is {options['stop']!r:.60}; expected a criterion")
-        t_stop, rest = _split_target(options["stop"])
+    if opts.stop is not None:
+        t_stop, rest = _split_target(opts.stop)
         crits.extend(rest)
         target = t_stop if target is None else min(target, t_stop)
         rule_source = "option stop"
     elif target is None:
         rule, rule_source = default_rule()
         crits.append(rule)
-    if options.get("max_iterations") is not None:
-        crits.append(MaxIterations(options["max_iterations"]))
-    if options.get("no_improvement") is not None:
-        crits.append(NoImprovement(options["no_improvement"]))
+    if opts.max_iterations is not None:
+        crits.append(MaxIterations(opts.max_iterations))
+    if opts.no_improvement is not None:
+        crits.append(NoImprovement(opts.no_improvement))
     if time_limit is not None:
         crits.append(MaxRuntime(float(time_limit)))
     crit: Criterion = MultipleCriteria(tuple(crits)) if crits else MaxIterations(prm.max_iterations)
@@ -481,5 +499,7 @@ def solve_ga(
                   history=tuple((int(hn[i]), float(hb[i])) for i in idx), info=info)
 
 
-SPEC: MethodSpec = function_method(
-    "ga", solve_ga, summary="the paper's non-clustering GA over the whole instance")
+# no default time limit: the fitted rule (or the target) ends the run, so a seed fixes the routes
+SPEC: MethodSpec = MethodSpec(
+    "ga", _run, options=GAOptions, takes_warm_start=True, default_time_limit=None,
+    reproducible=True, summary="the paper's non-clustering GA over the whole instance")
