@@ -195,6 +195,7 @@ def total_cost(
     closed: bool,
 ) -> float:
     """Sum of the route lengths the chromosome ``(ca, ct)`` decodes to (from coordinates)."""
+    # core.solution.route_length's loop, compiled: the GA's fitness, called for every child
     total = 0.0
     pos = 0
     for i in range(ca.shape[0]):
