@@ -11,36 +11,110 @@ is a round budget, so the same seed gives the same routes; ``time_limit`` only c
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
 
-from mrta_opt.blocks.localsearch import LSParams, improve_routes
+from mrta_opt.blocks.localsearch import MOVES, LSParams, improve_routes
+from mrta_opt.core.budget import Budget
 from mrta_opt.core.errors import CheckFailedError, InputError
 from mrta_opt.core.instance import Instance
+from mrta_opt.core.options import Options, option
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution, evaluate
 from mrta_opt.core.status import Status
-from mrta_opt.methods.spec import MethodSpec, function_method
+from mrta_opt.core.validate import Choice, Interval, OrNone, Whole
+from mrta_opt.methods.clustered_ga import SPEC as CLUSTERED_GA
+from mrta_opt.methods.clustered_ga import ClusteredGAOptions
+from mrta_opt.methods.spec import MethodSpec
 
-__all__ = ["SPEC", "START_METHODS", "solve_clustered_ls"]
+__all__ = ["SPEC", "START_METHODS", "ClusteredLSOptions", "solve_clustered_ls"]
 
 #: Where the improvement can start: the paper's method (the default) or the greedy heuristic.
 START_METHODS: tuple[str, ...] = ("clustered-ga", "nearest")
 
 
+@dataclass(frozen=True)
+class GAOptionsCheck:
+    """clustered-ga's options as a mapping, parsed by :class:`ClusteredGAOptions` (so a
+    misspelt one is refused before any solving)."""
+
+    def describe(self) -> str:
+        return "a mapping of clustered-ga options"
+
+    def check(self, name: str, value: Any) -> ClusteredGAOptions:
+        if isinstance(value, ClusteredGAOptions):
+            return value
+        if not isinstance(value, Mapping):
+            raise InputError(name, f"is {value!r:.60}; expected a dict of clustered-ga options")
+        return ClusteredGAOptions.parse("clustered-ga", value)
+
+
+@dataclass(frozen=True)
+class MovesCheck:
+    """Move families: a list or tuple of names from :data:`~mrta_opt.blocks.localsearch.MOVES`."""
+
+    def describe(self) -> str:
+        return f"names from {list(MOVES)}"
+
+    def check(self, name: str, value: Any) -> tuple[str, ...]:
+        # a list from the command line's JSON becomes the tuple LSParams keeps
+        moves = tuple(value) if isinstance(value, list) else value
+        LSParams(moves=moves)  # refuses a number, a text or an unknown name, naming "moves"
+        return moves
+
+
+_LS = LSParams()
+#: What ``ga_options`` and ``moves`` accept.
+GA_OPTIONS = OrNone(GAOptionsCheck())
+MOVE_NAMES = MovesCheck()
+
+
+@dataclass(frozen=True)
+class ClusteredLSOptions(Options):
+    """Options of ``clustered-ls``: where to start, and the
+    :class:`~mrta_opt.blocks.localsearch.LSParams` of the improvement (same names and
+    defaults)."""
+
+    start: str = option("clustered-ga", Choice(START_METHODS), "the route set to improve")
+    # option() returns a dataclasses.field, whatever ruff infers from the annotation
+    ga_options: ClusteredGAOptions | None = option(  # noqa: RUF009
+        None, GA_OPTIONS, "options of the clustered-ga start")
+    n_neighbours: int = option(_LS.n_neighbours, Whole(1),
+                               "tasks tried as partners of each task")
+    n_start_neighbours: int = option(_LS.n_start_neighbours, Whole(0),
+                                     "robot starts tried as partners of each task")
+    max_segment: int = option(_LS.max_segment, Whole(1),
+                              "longest segment Or-opt and cross-exchange move")
+    ils_iterations: int = option(_LS.ils_iterations, Whole(0),
+                                 "ruin-and-recreate rounds after the first descent")
+    ruin_min: int = option(_LS.ruin_min, Whole(1), "fewest tasks removed per round")
+    ruin_max: int = option(_LS.ruin_max, Whole(1), "most tasks removed per round")
+    accept_threshold: float = option(_LS.accept_threshold, Interval(0, 1, open_high=True),
+                                     "how much worse a route set may be and still be accepted")
+    merge_share: float = option(_LS.merge_share, Interval(0, 1, open_high=True),
+                                "share of rounds that avoid robots left without tasks")
+    moves: tuple[str, ...] = option(_LS.moves, MOVE_NAMES, "the move families that are on")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.ls_params()  # the checks across fields (ruin_max >= ruin_min)
+
+    def ls_params(self) -> LSParams:
+        """The improvement's settings."""
+        return LSParams(**{f.name: getattr(self, f.name) for f in fields(LSParams)})
+
+
 def _start(instance: Instance, start: str, seed: int, time_limit: float | None, n_jobs: int,
-           ga_options: dict[str, Any]) -> Result:
+           ga_options: ClusteredGAOptions | None) -> Result:
     from mrta_opt.methods.registry import check_result
 
     if start == "clustered-ga":
-        from mrta_opt.methods.clustered_ga import solve_clustered_ga
-
-        res = solve_clustered_ga(instance, seed=seed, time_limit=time_limit, n_jobs=n_jobs,
-                                 **ga_options)
+        res = CLUSTERED_GA.run(instance, Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs),
+                               ga_options or ClusteredGAOptions(), None)
     else:
-        from mrta_opt.core.budget import Budget
         from mrta_opt.core.options import NoOptions
         from mrta_opt.methods.nearest import SPEC as NEAREST
 
@@ -98,25 +172,23 @@ def solve_clustered_ls(
     InputError
         On an unknown option or start.
     """
+    budget = Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs)
+    opts = ClusteredLSOptions.parse("clustered-ls",
+                                    {"start": start, "ga_options": ga_options, **options})
+    return _run(instance, budget, opts, warm_start)
+
+
+def _run(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
+         warm_start: Solution | None) -> Result:
+    """``SPEC.run``: :func:`solve_clustered_ls` with a checked budget and options."""
     t0 = time.perf_counter()
-    unknown = sorted(set(options) - set(LSParams.field_names()))
-    if unknown:
-        raise InputError("option", f"{unknown} not understood by clustered-ls; expected some of "
-                                   f"{['start', 'ga_options', *LSParams.field_names()]}")
-    if start not in START_METHODS:
-        raise InputError("start", f"is {start!r}; expected one of {list(START_METHODS)}")
-    if "moves" in options and isinstance(options["moves"], list):
-        options["moves"] = tuple(options["moves"])
-    params = LSParams(**options)
-    if ga_options is not None and not isinstance(ga_options, dict):
-        raise InputError("ga_options", f"is {ga_options!r:.60}; expected a dict of clustered-ga "
-                                       "options")
-    ga_opts = dict(ga_options or {})
+    seed, time_limit, n_jobs = budget.seed, budget.time_limit, budget.n_jobs
+    start, params = opts.start, opts.ls_params()
     deadline = None if time_limit is None else t0 + time_limit
 
     # the start gets half of a time limit at most, so the repair always has time left
     base = _start(instance, start, seed, None if time_limit is None else 0.5 * time_limit,
-                  n_jobs, ga_opts)
+                  n_jobs, opts.ga_options)
     t_start = time.perf_counter() - t0
     assert base.solution is not None and base.cost is not None
     routes = base.solution.routes
@@ -155,6 +227,8 @@ def solve_clustered_ls(
                   seed=seed, stage_times=stage_times, history=base.history, info=info)
 
 
-SPEC: MethodSpec = function_method(
-    "clustered-ls", solve_clustered_ls, summary="clustered-ga, then local search and "
+# no default time limit: a round budget ends the search, so a seed fixes the routes
+SPEC: MethodSpec = MethodSpec(
+    "clustered-ls", _run, options=ClusteredLSOptions, takes_warm_start=True,
+    default_time_limit=None, reproducible=True, summary="clustered-ga, then local search and "
     "ruin-and-recreate over all routes together")
