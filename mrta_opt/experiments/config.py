@@ -1,26 +1,61 @@
 """What one harness run measures (:class:`RunConfig`), validated once; read by the harness
-(:mod:`mrta_opt.experiments.compare`) and by its report (:mod:`mrta_opt.experiments.report`)."""
+(:mod:`mrta_opt.experiments.compare`) and by its report (:mod:`mrta_opt.experiments.report`).
+
+What the harness knows about a method it reads from the method's spec
+(:class:`~mrta_opt.methods.spec.MethodSpec`: its scenario, model and default time limit), so a
+user's ``"module:function"`` is benchmarked like ours."""
 
 from __future__ import annotations
 
+import glob
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.generate import PAPER_CASES
 from mrta_opt.core.workers import check_n_jobs
-from mrta_opt.methods.registry import available_methods
+from mrta_opt.methods.registry import available_methods, get_spec
 
-__all__ = ["DEFAULT_METHODS", "FIRE_METHODS", "MODEL_OF", "RunConfig"]
+__all__ = ["DEFAULT_FIRE_METHODS", "DEFAULT_METHODS", "INSTANCE_SUFFIXES", "RunConfig", "UnitKey",
+           "find_instances"]
 
 #: Routing methods in the order they run for each instance (milp last: it is warm-started).
 DEFAULT_METHODS = ("nearest", "assignment", "clustered-ga", "clustered-ls", "ortools", "ga",
                    "milp")
-#: Imitation-learning methods, run on the fire scenario of the same case sizes.
-FIRE_METHODS = ("mmp", "clustered-mmp")
-#: Which model a method's status speaks of; every cost is the routing cost of its routes.
-MODEL_OF = {"assignment": "assignment (eqs. 3-5)", "mmp": "fire dispatch",
-            "clustered-mmp": "fire dispatch"}
+#: Imitation-learning methods the default run adds; they run on the fire scenario of the same
+#: case sizes (their spec says ``scenario="fire"``).
+DEFAULT_FIRE_METHODS = ("mmp", "clustered-mmp")
+#: What identifies one unit of work: (Table 1 case or instance name, seed, method).
+UnitKey = tuple[int | str, int, str]
+#: The files a folder given to ``--instances`` contributes: what ``read_instance`` reads.
+INSTANCE_SUFFIXES = (".json", ".tsp")
+
+
+def find_instances(pattern: str | Path) -> tuple[str, ...]:
+    """The instance files ``pattern`` names: a file, a folder (its ``.json`` and ``.tsp``
+    files) or a glob (``my/*.json``, ``**`` allowed), sorted.
+
+    Raises
+    ------
+    InputError
+        When nothing matches (field ``instances``).
+    """
+    text = str(pattern)
+    path = Path(text)
+    if path.is_dir():
+        found = [str(p) for p in path.iterdir()
+                 if p.is_file() and p.suffix.lower() in INSTANCE_SUFFIXES]
+    elif path.is_file():
+        found = [text]
+    else:
+        found = [p for p in glob.glob(text, recursive=True) if Path(p).is_file()]
+    if not found:
+        raise InputError("instances", f"is {text!r}; no instance file matches (a file, a folder "
+                                      "of .json / .tsp files, or a glob such as 'my/*.json')")
+    return tuple(sorted(found))
 
 
 @dataclass(frozen=True)
@@ -30,17 +65,31 @@ class RunConfig:
     Parameters
     ----------
     cases
-        Table 1 case numbers.
+        Table 1 case numbers (not run when ``instances`` is given).
     seeds
-        Instance seeds (each also seeds the methods).
+        Instance seeds; each also seeds the methods. On ``instances`` the seeds seed the methods
+        only.
     methods
-        Method names; unknown or not-installed ones are an error.
+        Method names: registered ones, or ``"module:function"`` (a user's
+        :class:`~mrta_opt.methods.spec.MethodSpec` or function of the documented signature);
+        unknown or not-installed ones are an error.
+    instances
+        Instance files to run on instead of the Table 1 cases (JSON or TSPLIB ``.tsp``, what
+        :func:`~mrta_opt.core.io.read_instance` reads); each entry may also be a folder or a
+        glob (:func:`find_instances`), expanded here once.
     milp_time_limit
         Seconds for the warm-started MILP per instance.
     ortools_time_limit
         Seconds of guided local search for ``ortools``.
     ga_time_cap
         Seconds the non-clustering GA may take to reach the clustered GA's cost.
+    time_limits
+        Seconds per method name, for any method (a user's heuristic, say); wins over the three
+        limits above. A method in none of them gets its spec's ``default_time_limit``.
+    warm_started
+        Methods given the cheapest earlier solution of the same instance and seed as a warm
+        start; they run after the other routing methods (the MILP, whose bound then certifies
+        every row's gap). Each must take a warm start (its spec says).
     ga_restart_after
         The non-clustering GA restarts its population after this many generations without
         improvement (``None``: the plain GA of the paper, which stalls a few per cent above the
@@ -54,17 +103,20 @@ class RunConfig:
 
     cases: tuple[int, ...] = (1, 2, 3, 4, 5)
     seeds: tuple[int, ...] = (0, 1, 2)
-    methods: tuple[str, ...] = DEFAULT_METHODS + FIRE_METHODS
+    methods: tuple[str, ...] = DEFAULT_METHODS + DEFAULT_FIRE_METHODS
+    instances: tuple[str, ...] = ()
     milp_time_limit: float = 60.0
     ortools_time_limit: float = 5.0
     ga_time_cap: float = 10.0
+    time_limits: Mapping[str, float] = field(default_factory=dict)
+    warm_started: tuple[str, ...] = ("milp",)
     ga_restart_after: int | None = 300
     n_jobs: int = 1
     hang_factor: float = 3.0
     hang_grace_s: float = 60.0
 
     def __post_init__(self) -> None:
-        for name in ("cases", "seeds", "methods"):
+        for name in ("cases", "seeds", "methods", "instances", "warm_started"):
             v = getattr(self, name)
             if isinstance(v, str) or not isinstance(v, tuple | list):
                 raise InputError(name, f"is {v!r:.60}; expected a tuple")
@@ -76,16 +128,27 @@ class RunConfig:
         if not self.seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0
                                  for s in self.seeds):
             raise InputError("seeds", f"is {list(self.seeds)}; expected whole numbers >= 0")
-        have = set(available_methods())
         for m in self.methods:
-            if m not in have:
-                raise InputError("methods", f"has {m!r}; available: {sorted(have)}")
+            _check_method("methods", m)
+        for m in self.warm_started:
+            if m in self.methods and not _takes_warm_start(m):
+                raise InputError("warm_started", f"has {m!r}, which takes no warm start")
+        files: list[str] = []
+        for entry in self.instances:
+            if not isinstance(entry, str | Path):
+                raise InputError("instances", f"has {entry!r:.60}; expected file names")
+            files += [f for f in find_instances(entry) if f not in files]
+        # expanded once, here: the harness and the report see the files themselves
+        object.__setattr__(self, "instances", tuple(files))
         # checked here, not per unit: otherwise every unit becomes a failure row
         check_n_jobs(self.n_jobs)
         for name in ("milp_time_limit", "ortools_time_limit", "ga_time_cap"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise InputError(name, f"is {v!r}; expected a positive number of seconds")
+            _check_seconds(name, getattr(self, name))
+        if not isinstance(self.time_limits, Mapping):
+            raise InputError("time_limits", f"is {self.time_limits!r:.60}; expected a mapping "
+                                            "of method names to seconds")
+        for m, v in self.time_limits.items():
+            _check_seconds("time_limits", v, m)
         r = self.ga_restart_after
         if r is not None and (isinstance(r, bool) or not isinstance(r, int) or r < 1):
             raise InputError("ga_restart_after", f"is {r!r}; expected a whole number >= 1 or None")
@@ -96,17 +159,54 @@ class RunConfig:
                 raise InputError(name, f"is {v!r}; expected a number >= {low:g}")
 
     @classmethod
-    def quick(cls) -> RunConfig:
-        """Cases 1-2, one seed, short limits: a minute or less."""
+    def quick(cls, **changes: Any) -> RunConfig:
+        """Cases 1-2, one seed, short limits: a minute or less (``changes`` override)."""
         have = set(available_methods())
-        methods = tuple(m for m in DEFAULT_METHODS + FIRE_METHODS if m in have)
-        return cls(cases=(1, 2), seeds=(0,), methods=methods, milp_time_limit=5.0,
-                   ortools_time_limit=1.0, ga_time_cap=3.0)
+        methods = tuple(m for m in DEFAULT_METHODS + DEFAULT_FIRE_METHODS if m in have)
+        kw: dict[str, Any] = {"cases": (1, 2), "seeds": (0,), "methods": methods,
+                              "milp_time_limit": 5.0, "ortools_time_limit": 1.0,
+                              "ga_time_cap": 3.0, **changes}
+        return cls(**kw)
 
     def time_limit_for(self, method: str) -> float | None:
-        """The time limit a method gets in this run."""
-        return {"milp": self.milp_time_limit, "ortools": self.ortools_time_limit,
-                "ga": self.ga_time_cap}.get(method)
+        """The time limit a method gets in this run: ``time_limits``, else the harness's own
+        limit for ``milp``, ``ortools`` and ``ga``, else the spec's ``default_time_limit``."""
+        if method in self.time_limits:
+            return float(self.time_limits[method])
+        own = {"milp": self.milp_time_limit, "ortools": self.ortools_time_limit,
+               "ga": self.ga_time_cap}
+        if method in own:
+            return own[method]
+        try:
+            return get_spec(method).default_time_limit
+        except InputError:  # cannot be imported: the unit itself reports why, as a failure row
+            return None
 
 
-# ---------------------------------------------------------------- one unit of work (in a worker)
+def _check_method(field_name: str, m: Any) -> None:
+    """Refuse a method name that is neither available nor an importable ``module:function``."""
+    if isinstance(m, str) and m in available_methods():
+        return
+    if isinstance(m, str) and ":" in m:
+        try:
+            get_spec(m)
+        except InputError as e:
+            detail = e.detail.removeprefix(f"is {m!r}; ")
+            raise InputError(field_name, f"has {m!r}; {detail}") from None
+        return
+    raise InputError(field_name, f"has {m!r}; available: {sorted(available_methods())}, or "
+                                 "module:function")
+
+
+def _takes_warm_start(m: str) -> bool:
+    try:
+        return get_spec(m).takes_warm_start
+    except InputError:  # cannot be imported: the unit itself reports why, as a failure row
+        return True
+
+
+def _check_seconds(name: str, v: Any, method: str | None = None) -> None:
+    if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+        of = f"[{method!r}]" if method is not None else ""
+        raise InputError(name, f"{of}{' ' if of else ''}is {v!r}; expected a positive number "
+                               "of seconds")

@@ -1,6 +1,10 @@
 """Tables and figures from the harness's DataFrame: the paper's Tables 2-5 beside ours, the
 optimality-gap and speedup tables, the claims table, and the figures (PNG), all in ``results/``.
 
+Rows are by Table 1 case (column ``case``) or, on the user's instance files, by instance (column
+``instance``); the tables group by whichever the rows have, and the paper's Tables 2-5 are left
+out for the user's files (the paper has no numbers for them).
+
 Every file is written atomically; the Markdown report names the command and the machine.
 """
 
@@ -8,6 +12,7 @@ from __future__ import annotations
 
 import io
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -17,7 +22,8 @@ import pandas as pd
 from mrta_opt.core.io import atomic_write_bytes, atomic_write_text
 
 if TYPE_CHECKING:
-    from mrta_opt.experiments.config import RunConfig
+    from mrta_opt.core.instance import Instance
+    from mrta_opt.experiments.config import RunConfig, UnitKey
 
 __all__ = ["PAPER", "claims_table", "gap_table", "paper_tables", "speedup_table", "write_report"]
 
@@ -46,8 +52,13 @@ def _col(df: pd.DataFrame, name: str) -> pd.Series:
     return _num(df[name]) if name in df else pd.Series(np.nan, index=df.index)
 
 
+def place_column(df: pd.DataFrame) -> str:
+    """The column rows are grouped by: ``"instance"`` on the user's files, else ``"case"``."""
+    return "instance" if "instance" in df else "case"
+
+
 def gap_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Optimality gap by case and method: mean and worst over seeds, in percent.
+    """Optimality gap by case (or instance) and method: mean and worst over seeds, in percent.
 
     ``opt_gap`` is against the best proven lower bound of the instance (certified);
     ``gap_to_best_known`` against the best solution any method found.
@@ -61,7 +72,7 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
     # 'optimal' of the assignment model (eqs. 3-5) says nothing about the routing optimum
     model = d["model"] if "model" in d else pd.Series("routing", index=d.index)
     d["routing_optimal"] = (d["status"] == "optimal") & (model == "routing")
-    t = d.groupby(["case", "method"]).agg(
+    t = d.groupby([place_column(d), "method"]).agg(
         seeds=("seed", "nunique"),
         mean_cost=("cost", "mean"),
         mean_gap_pct=("opt_gap_pct", "mean"),
@@ -75,8 +86,9 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
 
 def speedup_table(df: pd.DataFrame) -> pd.DataFrame:
     """The paper's speedup experiment: the non-clustering GA run to the clustered GA's cost."""
-    cg = df[df["method"] == "clustered-ga"].set_index(["case", "seed"])
-    ga = df[df["method"] == "ga"].set_index(["case", "seed"])
+    where = place_column(df)
+    cg = df[df["method"] == "clustered-ga"].set_index([where, "seed"])
+    ga = df[df["method"] == "ga"].set_index([where, "seed"])
     if cg.empty or ga.empty:
         return pd.DataFrame()
     j = cg[["runtime_s", "cost"]].join(ga[["runtime_s", "cost"]], lsuffix="_clustered",
@@ -84,7 +96,7 @@ def speedup_table(df: pd.DataFrame) -> pd.DataFrame:
     reached = ga["target_reached"] if "target_reached" in ga else pd.Series(np.nan, ga.index)
     j["reached"] = reached.reindex(j.index)
     j["speedup"] = _num(j["runtime_s_ga"]) / _num(j["runtime_s_clustered"])
-    t = j.reset_index().groupby("case").agg(
+    t = j.reset_index().groupby(where).agg(
         seeds=("seed", "nunique"),
         clustered_time_s=("runtime_s_clustered", "mean"),
         ga_time_s=("runtime_s_ga", "mean"),
@@ -98,8 +110,11 @@ def speedup_table(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def paper_tables(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
-    """The paper's Tables 2-5 with our measured means beside them (``paper`` / ``ours``)."""
+    """The paper's Tables 2-5 with our measured means beside them (``paper`` / ``ours``);
+    none on the user's instance files."""
     out: dict[str, pd.DataFrame] = {}
+    if place_column(df) != "case":
+        return out
     cases = sorted(int(c) for c in df["case"].unique())
     ok = df[~df["status"].isin(FAILED)]
 
@@ -191,24 +206,25 @@ def claims_table(df: pd.DataFrame) -> pd.DataFrame:
             "verdict": _speedup_verdict(best, reach),
         })
     ok = df[~df["status"].isin(FAILED)]
+    where = place_column(df)
     if {"mmp", "clustered-mmp"} <= set(ok["method"]) and PROFIT in ok:
-        m = ok[ok["method"] == "mmp"].groupby("case")[PROFIT].mean()
-        c = ok[ok["method"] == "clustered-mmp"].groupby("case")[PROFIT].mean()
+        m = ok[ok["method"] == "mmp"].groupby(where)[PROFIT].mean()
+        c = ok[ok["method"] == "clustered-mmp"].groupby(where)[PROFIT].mean()
         ratio = (c / m).dropna()
         lo = float(ratio.min()) if not ratio.empty else float("nan")
         rows.append({
             "claim": "Clustering MMP keeps the profit of MMP",
             "paper": "average profit ratio clustered / non-clustered 0.997-1.000 (Table 5)",
-            "ours": f"ratio {lo:.3f}-{float(ratio.max()):.3f} over cases",
+            "ours": f"ratio {lo:.3f}-{float(ratio.max()):.3f} over {where}s",
             "verdict": "holds (ratio >= 0.98)" if lo >= 0.98 else "does not hold",
         })
-        tm = ok[ok["method"] == "mmp"].groupby("case")["runtime_s"].mean()
-        tc = ok[ok["method"] == "clustered-mmp"].groupby("case")["runtime_s"].mean()
+        tm = ok[ok["method"] == "mmp"].groupby(where)["runtime_s"].mean()
+        tc = ok[ok["method"] == "clustered-mmp"].groupby(where)["runtime_s"].mean()
         t_ratio = float((tm / tc).max())
         b_ratio = float("nan")
         if "bid_evaluations" in ok:
-            bm = ok[ok["method"] == "mmp"].groupby("case")["bid_evaluations"].mean()
-            bc = ok[ok["method"] == "clustered-mmp"].groupby("case")["bid_evaluations"].mean()
+            bm = ok[ok["method"] == "mmp"].groupby(where)["bid_evaluations"].mean()
+            bc = ok[ok["method"] == "clustered-mmp"].groupby(where)["bid_evaluations"].mean()
             b_ratio = float((bm / bc).max())
         if t_ratio >= 2:
             verdict = "holds"
@@ -271,9 +287,11 @@ def _save_fig(fig: Any, path: Path, machine: str) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str, Any]],
-                  out: Path, machine: str) -> list[str]:
-    """The paper's Figs. 3-8 analogues and a gap-by-method chart; returns the file names."""
+def write_figures(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: Path,
+                  machine: str, instances: Mapping[str, Instance] | None = None) -> list[str]:
+    """The paper's Figs. 3-8 analogues and a gap-by-method chart; returns the file names.
+
+    ``instances`` are the user's instances by row key (``None`` for the Table 1 cases)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -285,43 +303,54 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
 
     names: list[str] = []
     seed0 = int(df["seed"].min())
-    for case in (1, 2):
-        pair = [(m, entries[(case, seed0, m)]) for m in ("clustered-ga", "ga")
-                if (case, seed0, m) in entries and entries[(case, seed0, m)]["routes"]]
+    files = instances is not None
+    shown: Sequence[int | str] = (1, 2)
+    if instances is not None:
+        shown = [name for name in instances][:2]
+    for k, where in enumerate(shown, 1):
+        # the paper's pair where it ran, else the first two methods with routes (a user's own)
+        methods = [m for m in ("clustered-ga", "ga") if (where, seed0, m) in entries] or [
+            m for (w, s, m) in entries if (w, s) == (where, seed0)][:2]
+        pair = [(m, entries[(where, seed0, m)]) for m in methods
+                if entries[(where, seed0, m)]["routes"]]
         if not pair:
             continue
-        inst = paper_case(case, seed0)
+        inst = instances[str(where)] if instances is not None else paper_case(int(where), seed0)
+        label = str(where) if files else f"case {where}"
         fig, axes = plt.subplots(1, len(pair), figsize=(6 * len(pair), 6), squeeze=False,
                                  layout="constrained")
         for ax, (m, e) in zip(axes[0], pair, strict=True):
             sol = Solution(e["routes"])
-            plot_solution(inst, sol, ax=ax, title=f"case {case}, {m}: cost {e['row']['cost']:.1f}")
-        name = f"fig_solutions_case{case}.png"
+            plot_solution(inst, sol, ax=ax, title=f"{label}, {m}: cost {e['row']['cost']:.1f}")
+        name = f"fig_solutions_{'instance' if files else 'case'}{k if files else where}.png"
         _save_fig(fig, out / name, machine)
         names.append(name)
-    hist_cases = sorted({c for (c, s, m), e in entries.items() if e.get("history")})[:3]
-    if hist_cases:
-        fig, axes = plt.subplots(1, len(hist_cases), figsize=(5 * len(hist_cases), 4),
+    hist_places = sorted({w for (w, s, m), e in entries.items() if e.get("history")},
+                         key=str)[:3]
+    if hist_places:
+        fig, axes = plt.subplots(1, len(hist_places), figsize=(5 * len(hist_places), 4),
                                  squeeze=False, layout="constrained")
-        for ax, case in zip(axes[0], hist_cases, strict=True):
-            hs = {m: entries[(case, seed0, m)]["history"] for m in ("clustered-ga", "ga")
-                  if (case, seed0, m) in entries and entries[(case, seed0, m)].get("history")}
-            plot_convergence(hs, ax=ax, title=f"case {case}: best cost against NFE")
+        for ax, where in zip(axes[0], hist_places, strict=True):
+            hs = {m: entries[(where, seed0, m)]["history"] for m in ("clustered-ga", "ga")
+                  if (where, seed0, m) in entries and entries[(where, seed0, m)].get("history")}
+            label = str(where) if files else f"case {where}"
+            plot_convergence(hs, ax=ax, title=f"{label}: best cost against NFE")
         name = "fig_convergence.png"
         _save_fig(fig, out / name, machine)
         names.append(name)
     ok = df[~df["status"].isin(FAILED)].copy()
+    where_col = place_column(df)
     if not ok.empty:
         ok["runtime"] = _col(ok, "runtime_s")
         fig, ax = plt.subplots(layout="constrained", figsize=(7, 4.5))
         for method, g in ok.groupby("method"):
-            t = g.groupby("case").agg(n=("n_tasks", "first"), a=("n_robots", "first"),
+            t = g.groupby(where_col).agg(n=("n_tasks", "first"), a=("n_robots", "first"),
                                       t=("runtime", "mean"))
             ax.plot(range(len(t)), t["t"], "o-", label=str(method))
             ax.set_xticks(range(len(t)),
                           [f"{int(n)}/{int(a)}" for n, a in zip(t["n"], t["a"], strict=True)])
         ax.set_yscale("log")
-        ax.set_xlabel("tasks / robots (Table 1 cases)")
+        ax.set_xlabel("tasks / robots (" + ("instances" if files else "Table 1 cases") + ")")
         ax.set_ylabel("runtime (s, log)")
         ax.set_title("Computation time by method and size (Figs. 7-10)")
         ax.legend(fontsize=8, ncol=2)
@@ -329,7 +358,7 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
         names.append("fig_scaling.png")
     gaps = gap_table(df)
     if not gaps.empty and gaps["mean_gap_pct"].notna().any():
-        piv = gaps.pivot(index="case", columns="method", values="mean_gap_pct")
+        piv = gaps.pivot(index=where_col, columns="method", values="mean_gap_pct")
         fig, ax = plt.subplots(layout="constrained", figsize=(8, 4.5))
         piv.plot.bar(ax=ax, rot=0)
         ax.set_ylabel("gap to best proven bound (%)")
@@ -340,9 +369,12 @@ def write_figures(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str
     return names
 
 
-def write_report(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str, Any]],
-                 out: Path, config: RunConfig, *, machine: str, command: str) -> None:
-    """Write ``runs.csv``, the tables (CSV, Markdown, LaTeX), the figures and ``report.md``."""
+def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: Path,
+                 config: RunConfig, *, machine: str, command: str,
+                 instances: Mapping[str, Instance] | None = None) -> None:
+    """Write ``runs.csv``, the tables (CSV, Markdown, LaTeX), the figures and ``report.md``.
+
+    ``instances`` are the user's instances by row key, when the run was on files."""
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "runs.csv", df.to_csv(index=False))
     tables: dict[str, pd.DataFrame] = {"gap": gap_table(df), "speedup": speedup_table(df),
@@ -356,18 +388,25 @@ def write_report(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str,
             tex.append(f"% {name}\n" + t.to_latex(index=False, float_format="%.3f",
                                                   escape=True))
     atomic_write_text(out / "tables.tex", "\n".join(tex))
-    figures = write_figures(df, entries, out, machine)
+    files = bool(config.instances)
+    figures = write_figures(df, entries, out, machine, instances if files else None)
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     engines = sorted(str(e) for e in df.loc[df["method"] == "milp", "engine"].dropna().unique()
                      ) if "engine" in df.columns and "method" in df.columns else []
     engine_text = f"{', '.join(engines)} engine" if engines else "HiGHS"
+    if files:
+        names = ", ".join(sorted(str(i) for i in df[place_column(df)].dropna().unique()))
+        where = (f"Instances {names} (the user's files; the seeds {list(config.seeds)} seed the "
+                 "methods)")
+    else:
+        where = f"Cases {list(config.cases)}, seeds {list(config.seeds)}"
     md = [
         "# mrta_opt comparison report",
         "",
         f"Made by `{command}` on {stamp}.",
         f"Machine: {machine}.",
-        f"Cases {list(config.cases)}, seeds {list(config.seeds)}, methods "
-        f"{', '.join(config.methods)}; MILP {config.milp_time_limit:g} s warm-started from the "
+        f"{where}, methods {', '.join(config.methods)}; MILP {config.milp_time_limit:g} s "
+        "warm-started from the "
         f"best heuristic, OR-Tools {config.ortools_time_limit:g} s, non-clustering GA capped "
         f"at {config.ga_time_cap:g} s"
         + (f" and restarted after {config.ga_restart_after} generations without improvement "
@@ -382,7 +421,7 @@ def write_report(df: pd.DataFrame, entries: dict[tuple[int, int, str], dict[str,
         "## Claims of the paper",
         "",
         _md(tables["claims"]),
-        "## Optimality gap by case and method (%)",
+        f"## Optimality gap by {'instance' if files else 'case'} and method (%)",
         "",
         _md(tables["gap"], ".2f"),
         "## Speedup: non-clustering GA run to the clustered GA's cost",
