@@ -30,7 +30,10 @@ and ``warm_start`` are in the signature only to keep it common to every method.
 
 from __future__ import annotations
 
+import os
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -41,35 +44,69 @@ from mrta_opt.blocks.imitation.dispatch import Plan, plan, plan_partitioned
 from mrta_opt.blocks.imitation.features import check_weights
 from mrta_opt.blocks.imitation.mission import mission_metrics
 from mrta_opt.blocks.imitation.weights import DEFAULT_WEIGHTS_PATH, load_weights
+from mrta_opt.core.budget import Budget
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
+from mrta_opt.core.options import Options, option
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status
-from mrta_opt.methods.spec import MethodSpec, function_method
+from mrta_opt.core.validate import Anything, OrNone
+from mrta_opt.methods.spec import MethodSpec
 
-__all__ = ["CLUSTERED_SPEC", "SPEC", "cluster_owner", "resolve_weights", "solve_clustered_mmp",
-           "solve_mmp"]
-
-_OPTIONS = frozenset({"weights", "model"})
+__all__ = ["CLUSTERED_SPEC", "SPEC", "MMPOptions", "WeightsCheck", "cluster_owner",
+           "resolve_weights", "solve_clustered_mmp", "solve_mmp"]
 
 
-def resolve_weights(options: dict[str, Any]) -> tuple[NDArray[np.float64], str]:
+@dataclass(frozen=True)
+class WeightsCheck:
+    """Bid weights: one finite number per feature, kept as a tuple of floats."""
+
+    def describe(self) -> str:
+        return "[w_dist, w_size, w_health], finite numbers"
+
+    def check(self, name: str, value: Any) -> tuple[float, ...]:
+        return tuple(float(x) for x in check_weights(value, name))
+
+
+def _is_path(value: Any) -> bool:
+    return isinstance(value, str | os.PathLike)
+
+
+#: What ``weights`` and ``model`` accept.
+WEIGHTS = OrNone(WeightsCheck())
+MODEL = OrNone(Anything("the path of a weights file", _is_path))
+
+
+@dataclass(frozen=True)
+class MMPOptions(Options):
+    """Options of ``mmp`` and ``clustered-mmp``: the bid weights, given or read from a file
+    (neither: the default weights file)."""
+
+    weights: tuple[float, ...] | None = option(None, WEIGHTS, "the bid weights to use")
+    # option() returns a dataclasses.field, whatever ruff infers from the annotation
+    model: str | os.PathLike[str] | None = option(  # noqa: RUF009
+        None, MODEL, "a weights file (python -m mrta_opt train-mmp writes one)")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.weights is not None and self.model is not None:
+            raise InputError("option", "give 'weights' or 'model', not both")
+
+
+def resolve_weights(options: MMPOptions | Mapping[str, Any]) -> tuple[NDArray[np.float64], str]:
     """The weights a solve uses, and where they came from.
 
     ``weights`` (a list of numbers) wins, then ``model`` (a weights file), then the default file
-    :data:`~.weights.DEFAULT_WEIGHTS_PATH`, then default training in memory.
+    :data:`~.weights.DEFAULT_WEIGHTS_PATH`, then default training in memory. ``options`` is an
+    :class:`MMPOptions` or a mapping it is parsed from.
     """
-    unknown = sorted(set(options) - _OPTIONS)
-    if unknown:
-        raise InputError("option", f"{unknown[0]!r} is not an option of the MMP methods; "
-                                   f"expected one of {sorted(_OPTIONS)}")
-    if options.get("weights") is not None:
-        if options.get("model") is not None:
-            raise InputError("option", "give 'weights' or 'model', not both")
-        return check_weights(options["weights"], "weights"), "option weights"
-    if options.get("model") is not None:
-        learned = load_weights(options["model"])
+    if not isinstance(options, MMPOptions):
+        options = MMPOptions.parse("the MMP methods", options)
+    if options.weights is not None:
+        return np.array(options.weights, dtype=np.float64), "option weights"
+    if options.model is not None:
+        learned = load_weights(options.model)
         return learned.weights, learned.source
     if DEFAULT_WEIGHTS_PATH.exists():
         learned = load_weights(DEFAULT_WEIGHTS_PATH)
@@ -116,8 +153,16 @@ def solve_mmp(instance: Instance, *, seed: int = 0, time_limit: float | None = N
     Result
         Status ``feasible``; ``stage_times`` ``{"weights", "dispatch"}``.
     """
+    return _run_mmp(instance, Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs),
+                    MMPOptions.parse("mmp", options), warm_start)
+
+
+def _run_mmp(instance: Instance, budget: Budget, opts: MMPOptions,
+             warm_start: Solution | None) -> Result:
+    """``SPEC.run``: :func:`solve_mmp` with a checked budget and options."""
+    seed = budget.seed
     t0 = time.perf_counter()
-    w, source = resolve_weights(options)
+    w, source = resolve_weights(opts)
     t1 = time.perf_counter()
     p = plan(instance, w)
     t2 = time.perf_counter()
@@ -165,8 +210,16 @@ def solve_clustered_mmp(instance: Instance, *, seed: int = 0, time_limit: float 
         Status ``feasible``; ``stage_times`` ``{"weights", "clustering", "assigning",
         "dispatch"}``; ``info`` adds ``cluster_sizes``.
     """
+    return _run_clustered_mmp(instance, Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs),
+                              MMPOptions.parse("clustered-mmp", options), warm_start)
+
+
+def _run_clustered_mmp(instance: Instance, budget: Budget, opts: MMPOptions,
+                       warm_start: Solution | None) -> Result:
+    """``CLUSTERED_SPEC.run``: :func:`solve_clustered_mmp` with a checked budget and options."""
+    seed = budget.seed
     t0 = time.perf_counter()
-    w, source = resolve_weights(options)
+    w, source = resolve_weights(opts)
     t1 = time.perf_counter()
     owner, stages = cluster_owner(instance, seed)
     t2 = time.perf_counter()
@@ -184,10 +237,13 @@ def solve_clustered_mmp(instance: Instance, *, seed: int = 0, time_limit: float 
     )
 
 
-SPEC: MethodSpec = function_method(
-    "mmp", solve_mmp, takes_warm_start=False, scenario="fire", model="fire dispatch",
+# deterministic, a few milliseconds: no time limit, and the routes follow from the weights (and,
+# for clustered-mmp, the k-means seed)
+SPEC: MethodSpec = MethodSpec(
+    "mmp", _run_mmp, options=MMPOptions, takes_warm_start=False, scenario="fire",
+    default_time_limit=None, reproducible=True, model="fire dispatch",
     summary="the learned greedy dispatcher (maximum margin planning), whole team")
-CLUSTERED_SPEC: MethodSpec = function_method(
-    "clustered-mmp", solve_clustered_mmp, takes_warm_start=False, scenario="fire",
-    model="fire dispatch", summary="k-means and assignment, then the learned dispatcher per "
-    "cluster")
+CLUSTERED_SPEC: MethodSpec = MethodSpec(
+    "clustered-mmp", _run_clustered_mmp, options=MMPOptions, takes_warm_start=False,
+    scenario="fire", default_time_limit=None, reproducible=True, model="fire dispatch",
+    summary="k-means and assignment, then the learned dispatcher per cluster")
