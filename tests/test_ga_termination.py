@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
+import mrta_opt
 from mrta_opt import InputError
 from mrta_opt.blocks.ga.termination import (
+    DEFAULT_MODEL,
     MaxIterations,
     MaxRuntime,
     MultipleCriteria,
@@ -78,6 +81,19 @@ def test_default_rule_loads_shipped_calibration():
     rule, source = default_rule()
     assert source.endswith("ga_termination.json")
     assert rule.iterations(20) > rule.iterations(10) >= rule.min_iterations
+
+
+def test_calibrate_writes_by_default_the_packaged_file_the_rule_is_read_from(monkeypatch):
+    """Without -o, calibrate-ga writes mrta_opt/models/ga_termination.json (package data, so a
+    wheel ships it), the file default_rule reads."""
+    written = []
+    monkeypatch.setattr("mrta_opt.experiments.calibrate_ga.calibrate",
+                        lambda *a, **k: {"coefficients": [1.0]})
+    monkeypatch.setattr("mrta_opt.core.io.write_json", lambda path, data: written.append(path))
+    assert main(["--task-counts", "4", "--seeds", "1"]) == 0
+    assert written == [DEFAULT_MODEL]
+    assert Path(mrta_opt.__file__).parent / "models" / "ga_termination.json" == DEFAULT_MODEL
+    assert DEFAULT_MODEL.is_file()
 
 
 def test_calibrate_command_writes_rule_and_data(tmp_path):

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import mrta_opt
 from mrta_opt import InputError
 from mrta_opt.blocks.imitation.features import FEATURE_NAMES
-from mrta_opt.blocks.imitation.weights import load_weights
+from mrta_opt.blocks.imitation.weights import DEFAULT_WEIGHTS_PATH, load_weights
 from mrta_opt.cli import main as cli
 from mrta_opt.experiments.train_mmp import main
 
@@ -25,6 +27,18 @@ def test_train_writes_a_complete_file(tmp_path) -> None:
     learned = load_weights(out)
     np.testing.assert_array_equal(learned.weights, raw["weights"])
     assert learned.training["cosine_to_expert"] > 0.9
+
+
+def test_train_writes_by_default_the_packaged_file_the_methods_read(monkeypatch) -> None:
+    """Without -o, train-mmp writes mrta_opt/models/mmp_weights.json (package data, so a wheel
+    ships it), the file load_weights reads by default."""
+    written = []
+    monkeypatch.setattr("mrta_opt.experiments.train_mmp.save_weights",
+                        lambda learned, path: written.append(path) or path)
+    assert main(["--n-demos", "2", "--max-epochs", "5"]) == 0
+    assert [Path(p) for p in written] == [DEFAULT_WEIGHTS_PATH]
+    assert Path(mrta_opt.__file__).parent / "models" / "mmp_weights.json" == DEFAULT_WEIGHTS_PATH
+    assert load_weights().source == str(DEFAULT_WEIGHTS_PATH)
 
 
 def test_retraining_is_deterministic_and_runs_from_the_cli(tmp_path) -> None:
