@@ -172,3 +172,30 @@ def test_restarts_are_counted_in_the_nfe():
     nfe = [n for n, _ in res.history]
     assert all(b > a for a, b in itertools.pairwise(nfe))
     assert nfe[-1] == res.info["nfe"]
+
+
+def test_unknown_option_refused_naming_the_known_ones(case1):
+    """A misspelt option is refused by GAOptions, with every known option named."""
+    with pytest.raises(InputError) as err:
+        solve(case1, "ga", restart=5)
+    assert err.value.field == "option"
+    message = str(err.value)
+    assert "'restart'" in message and "of ga" in message
+    for name in ("params", "target", "stop", "max_iterations", "no_improvement",
+                 "ca_probability", "restart_after"):
+        assert repr(name) in message
+
+
+def test_options_keep_their_defaults():
+    """ca_probability 0.2, no restarts, no target; params None means NC_PARAMS; the spec takes
+    a warm start and has no default time limit."""
+    from mrta_opt.methods.ga import NC_PARAMS, SPEC, GAOptions
+
+    opts = GAOptions()
+    assert (opts.ca_probability, opts.restart_after, opts.target, opts.params) == (
+        0.2, None, None, None)
+    assert SPEC.options is GAOptions and SPEC.takes_warm_start
+    assert SPEC.default_time_limit is None and SPEC.reproducible
+    given = GAOptions.parse("ga", {"params": {"population": 60, "mutation_rate": 2.0,
+                                              "max_iterations": 10**9}})
+    assert given.params == NC_PARAMS

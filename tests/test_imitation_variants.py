@@ -112,3 +112,28 @@ def test_command_line_solve_and_evaluate(tmp_path, method) -> None:
     assert cli(["evaluate", str(inst_path), str(sol_path)]) == 0
     saved = json.loads(sol_path.read_text())
     assert saved["method"] == method and saved["info"]["bid_evaluations"] > 0
+
+
+@pytest.mark.parametrize("method", ["mmp", "clustered-mmp"])
+def test_unknown_option_refused_naming_the_known_ones(method: str) -> None:
+    """A misspelt option is refused by MMPOptions, naming the method and both known options."""
+    with pytest.raises(InputError) as e:
+        solve(fire_instance(10, 2, seed=0), method, weight=[1, 0, 0])
+    assert e.value.field == "option"
+    assert f"'weight' is not an option of {method}" in str(e.value)
+    assert "'weights'" in str(e.value) and "'model'" in str(e.value)
+
+
+def test_options_are_declared_on_the_specs() -> None:
+    """Both specs carry MMPOptions; no warm start, no default time limit, reproducible; given
+    weights are checked when parsed and kept as a tuple of floats."""
+    from mrta_opt.methods.mmp import CLUSTERED_SPEC, SPEC, MMPOptions
+
+    for spec in (SPEC, CLUSTERED_SPEC):
+        assert spec.options is MMPOptions and not spec.takes_warm_start
+        assert spec.default_time_limit is None and spec.reproducible
+        assert spec.scenario == "fire"
+    assert MMPOptions.parse("mmp", {"weights": [1, 0, 0]}).weights == (1.0, 0.0, 0.0)
+    with pytest.raises(InputError) as e:
+        MMPOptions.parse("mmp", {"weights": [1, 0]})
+    assert e.value.field == "weights"

@@ -217,3 +217,42 @@ def test_ls_history_is_monotone(case1: Instance) -> None:
     costs = [c for _, c in res.info["ls_history"]]
     assert all(b <= a + 1e-9 for a, b in itertools.pairwise(costs))
     assert costs[-1] == pytest.approx(res.cost)
+
+
+def test_unknown_option_refused_naming_the_known_ones(case1: Instance) -> None:
+    """A misspelt option is refused by ClusteredLSOptions, with every known option named."""
+    with pytest.raises(InputError) as err:
+        solve(case1, "clustered-ls", n_neighbors=4)
+    assert err.value.field == "option"
+    message = str(err.value)
+    assert "'n_neighbors'" in message and "clustered-ls" in message
+    for name in ("start", "ga_options", *LSParams.field_names()):
+        assert repr(name) in message
+
+
+def test_options_mirror_lsparams() -> None:
+    """Besides start and ga_options the options are LSParams' fields, with its defaults."""
+    from mrta_opt.methods.clustered_ls import SPEC, ClusteredLSOptions
+
+    described = {name: default for name, default, _, _ in ClusteredLSOptions.describe()}
+    assert list(described) == ["start", "ga_options", *LSParams.field_names()]
+    assert described["start"] == "clustered-ga" and described["ga_options"] is None
+    assert ClusteredLSOptions().ls_params() == LSParams()
+    assert SPEC.options is ClusteredLSOptions and SPEC.takes_warm_start
+    assert SPEC.default_time_limit is None and SPEC.reproducible
+
+
+def test_ga_options_and_moves_are_checked_when_parsed() -> None:
+    """A misspelt clustered-ga option is refused before any solving; moves from the command line
+    (a JSON list) become the tuple LSParams keeps."""
+    from mrta_opt.methods.clustered_ga import ClusteredGAOptions
+    from mrta_opt.methods.clustered_ls import ClusteredLSOptions
+
+    with pytest.raises(InputError, match="'n_inits' is not an option of clustered-ga"):
+        ClusteredLSOptions.parse("clustered-ls", {"ga_options": {"n_inits": 3}})
+    opts = ClusteredLSOptions.parse("clustered-ls", {"ga_options": {"n_init": 3},
+                                                     "moves": ["relocate", "swap"]})
+    assert opts.ga_options == ClusteredGAOptions(n_init=3)
+    assert opts.ls_params().moves == ("relocate", "swap")
+    with pytest.raises(InputError, match="ruin_max"):
+        ClusteredLSOptions(ruin_min=5, ruin_max=2)

@@ -144,3 +144,40 @@ def test_bad_options_rejected(case1, kwargs, field):
     with pytest.raises(InputError) as err:
         solve_clustered_ga(case1, **kwargs)
     assert err.value.field == field
+
+
+def test_unknown_option_refused_naming_the_known_ones(case1):
+    """A misspelt option is refused once, by the options class, with every known option named."""
+    from mrta_opt.methods.clustered_ga import ClusteredGAOptions
+
+    with pytest.raises(InputError) as err:
+        solve(case1, "clustered-ga", n_inits=3)
+    assert err.value.field == "option"
+    message = str(err.value)
+    assert "'n_inits'" in message and "clustered-ga" in message
+    for name in ("params", "n_init", "stop", "max_iterations", "no_improvement",
+                 "parallel_min_tasks", "executor"):
+        assert repr(name) in message
+    assert [d[0] for d in ClusteredGAOptions.describe()] == [
+        "params", "n_init", "stop", "max_iterations", "no_improvement", "parallel_min_tasks",
+        "executor"]
+
+
+def test_spec_declares_its_options_and_contract():
+    """The spec carries the options class; a warm start is used; no default time limit (the
+    fitted rule stops it) and a seed fixes the routes."""
+    from mrta_opt.methods.clustered_ga import SPEC, ClusteredGAOptions
+
+    assert SPEC.options is ClusteredGAOptions
+    assert SPEC.takes_warm_start and SPEC.default_time_limit is None and SPEC.reproducible
+    assert ClusteredGAOptions() == ClusteredGAOptions(n_init=10, parallel_min_tasks=1000)
+
+
+def test_params_given_as_a_mapping_become_gaparams():
+    """params from the command line (a JSON object) is made a GAParams once, when parsed."""
+    from mrta_opt.blocks.ga.clustered import GAParams
+    from mrta_opt.methods.clustered_ga import ClusteredGAOptions
+
+    opts = ClusteredGAOptions.parse("clustered-ga", {"params": {"population": 30}})
+    assert opts.params == GAParams(population=30)
+    assert ClusteredGAOptions(params=GAParams(population=30)) == opts
