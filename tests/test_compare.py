@@ -12,7 +12,7 @@ import pytest
 
 from mrta_opt import Result, Status
 from mrta_opt.experiments.compare import RunConfig, main, run
-from mrta_opt.methods.registry import register
+from mrta_opt.methods.registry import get_spec, register
 
 FAST = RunConfig(cases=(1,), seeds=(0, 1), methods=("nearest", "ortools", "milp"),
                  ortools_time_limit=0.5, milp_time_limit=20)
@@ -182,3 +182,110 @@ def test_figure_footer_and_labels_do_not_overlap() -> None:
         assert not right.yaxis.label.get_window_extent(renderer).overlaps(
             left.get_window_extent(renderer))
     plt.close(fig)
+
+
+HEURISTIC = '''
+"""A user's heuristic: robot i takes every n_robots-th task, in index order (cap permitting)."""
+from mrta_opt import Result, Solution, Status
+
+
+def solve(instance, *, seed, time_limit, n_jobs, warm_start, **options):
+    routes = [[] for _ in range(instance.n_robots)]
+    for t in range(instance.n_tasks):
+        r = t % instance.n_robots
+        while len(routes[r]) >= instance.cap:
+            r = (r + 1) % instance.n_robots
+        routes[r].append(t)
+    return Result("striped", Status.FEASIBLE, Solution(routes), seed=seed)
+'''
+
+
+def _user_files(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Two instance files in tmp_path/inst and a module ``striped_heuristic`` on the path."""
+    from mrta_opt import uniform, write_instance
+
+    (tmp_path / "striped_heuristic.py").write_text(HEURISTIC)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    folder = tmp_path / "inst"
+    write_instance(uniform(9, 3, seed=1), folder / "small.json")
+    write_instance(uniform(11, 2, seed=2), folder / "other.json")
+    return folder
+
+
+def test_a_module_function_on_the_users_instance_files(tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """--instances and --methods module:function: one row per (file, seed, method), keyed by
+    the file name, every cost checked, the gap against the MILP's bound filled in, a report."""
+    folder = _user_files(tmp_path, monkeypatch)
+    out = tmp_path / "out"
+    assert main(["--instances", str(folder / "*.json"), "--methods",
+                 "striped_heuristic:solve,nearest,milp", "--seeds", "0,1", "--time-limit", "20",
+                 "--out", str(out), "--no-progress"]) == 0
+    df = pd.read_csv(out / "runs.csv")
+    assert len(df) == 2 * 2 * 3 and "case" not in df
+    assert set(df["instance"]) == {"small.json", "other.json"}
+    assert set(df["method"]) == {"striped_heuristic:solve", "nearest", "milp"}
+    assert df["checked"].all() and (df["status"] != "error").all()
+    assert df["opt_gap"].notna().all() and (df["opt_gap"] >= -1e-9).all()
+    user = df[df["method"] == "striped_heuristic:solve"]
+    assert (user["n_tasks"].tolist() == [11, 11, 9, 9]) and (user["opt_gap"] > 0).all()
+    report = (out / "report.md").read_text()
+    assert "striped_heuristic:solve" in report and "small.json" in report
+    assert (out / "gap.csv").exists()
+
+
+def test_instance_files_resume_from_the_cache(tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """A rerun on the same files solves nothing again; an edited file is solved again."""
+    from mrta_opt import uniform, write_instance
+
+    folder = _user_files(tmp_path, monkeypatch)
+    cfg = RunConfig(instances=(str(folder),), seeds=(0,),
+                    methods=("striped_heuristic:solve", "nearest"))
+    assert cfg.instances == (str(folder / "other.json"), str(folder / "small.json"))
+    first = run(cfg, out=tmp_path / "out", progress=False)
+    notes: list[str] = []
+    second = run(cfg, out=tmp_path / "out", progress=False, log=notes.append)
+    assert any("4 of 4 runs were already done" in n for n in notes)
+    pd.testing.assert_series_equal(first["cost"], second["cost"])
+    write_instance(uniform(10, 3, seed=5), folder / "small.json")
+    notes.clear()
+    third = run(cfg, out=tmp_path / "out", progress=False, log=notes.append)
+    assert any("2 of 4 runs were already done" in n for n in notes)
+    assert third[third["instance"] == "small.json"]["n_tasks"].tolist() == [10, 10]
+
+
+def test_the_default_run_reads_the_specs() -> None:
+    """Scenario, model and default time limit come from each method's spec."""
+    cfg = RunConfig(cases=(1,), seeds=(0,), time_limits={"nearest": 2.0})
+    assert cfg.time_limit_for("nearest") == 2.0
+    assert cfg.time_limit_for("milp") == cfg.milp_time_limit
+    assert cfg.time_limit_for("ortools") == cfg.ortools_time_limit
+    assert cfg.time_limit_for("clustered-ls") == get_spec("clustered-ls").default_time_limit
+    df = run(RunConfig(cases=(1,), seeds=(0,), methods=("assignment", "mmp")), out=None,
+             progress=False)
+    assert df.set_index("method")["model"].to_dict() == {"assignment": "assignment (eqs. 3-5)",
+                                                          "mmp": "fire dispatch"}
+    assert df.set_index("method")["scenario"].to_dict() == {"assignment": "uniform",
+                                                             "mmp": "fire"}
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--instances", "{tmp}/none/*.json"], "instances: is '{tmp}/none/*.json'; no instance file"),
+    (["--instances", "{tmp}/bad.json"], "{tmp}/bad.json: tasks: "),
+    (["--instances", "{tmp}/inst", "--methods", "nearest,no_such_module:solve"],
+     "methods: has 'no_such_module:solve'; "),
+    (["--instances", "{tmp}/inst", "--cases", "1"], "cases: is 1 with --instances"),
+])
+def test_bad_instance_files_and_methods_exit_2(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                               capsys: pytest.CaptureFixture[str],
+                                               args: list[str], message: str) -> None:
+    """No file matching, an invalid file, an unimportable method: one line, exit 2, nothing
+    written."""
+    _user_files(tmp_path, monkeypatch)
+    (tmp_path / "bad.json").write_text('{"robots": [[0, 0]], "tasks": "x"}')
+    argv = [a.format(tmp=tmp_path) for a in args] + ["--out", str(tmp_path / "x")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: " + message.format(tmp=tmp_path))
+    assert not (tmp_path / "x").exists()
