@@ -196,9 +196,10 @@ def solve_clustered_ga(
     params
         :class:`~mrta_opt.blocks.ga.clustered.GAParams`, or a dict of its fields.
     **options
-        ``n_init`` (k-means restarts, default 10); ``stop`` (a criterion replacing the default
-        calibrated polynomial rule); ``max_iterations`` and ``no_improvement`` (added to it);
-        ``parallel_min_tasks`` (default :data:`PARALLEL_MIN_TASKS`).
+        The rest of :class:`ClusteredGAOptions`: ``n_init`` (k-means restarts, default 10);
+        ``stop`` (a criterion replacing the default calibrated polynomial rule);
+        ``max_iterations`` and ``no_improvement`` (added to it); ``parallel_min_tasks``
+        (default :data:`PARALLEL_MIN_TASKS`).
 
     Returns
     -------

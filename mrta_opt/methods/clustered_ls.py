@@ -155,8 +155,9 @@ def solve_clustered_ls(
     ga_options
         Options for :func:`mrta_opt.methods.clustered_ga.solve_clustered_ga`.
     **options
-        :class:`~mrta_opt.blocks.localsearch.LSParams` fields (``ils_iterations``, ``n_neighbours``,
-        ``moves``, ...).
+        The rest of :class:`ClusteredLSOptions`: the
+        :class:`~mrta_opt.blocks.localsearch.LSParams` fields (``ils_iterations``,
+        ``n_neighbours``, ``moves``, ...).
 
     Returns
     -------

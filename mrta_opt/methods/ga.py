@@ -354,8 +354,9 @@ def solve_ga(
         :class:`~mrta_opt.blocks.ga.clustered.GAParams`, or a dict of its fields; default
         :data:`NC_PARAMS`.
     **options
-        ``target``: stop once the best cost is at most this; ``stop``: a criterion replacing the
-        default (the calibrated polynomial in ``N_t``, which the target replaces when given);
+        The rest of :class:`GAOptions`. ``target``: stop once the best cost is at most this;
+        ``stop``: a criterion replacing the default (the calibrated polynomial in ``N_t``, which
+        the target replaces when given);
         ``max_iterations``, ``no_improvement``: added criteria; ``ca_probability`` (default 0.2):
         the chance that a crossover or mutation acts on ``CA`` rather than ``CT``;
         ``restart_after`` (default ``None``, the paper's GA): after this many generations without

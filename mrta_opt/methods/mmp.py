@@ -146,7 +146,7 @@ def solve_mmp(instance: Instance, *, seed: int = 0, time_limit: float | None = N
     time_limit, n_jobs, warm_start
         Accepted and unused (see the module docstring).
     **options
-        ``weights=[w_dist, w_size, w_health]`` or ``model=PATH``.
+        :class:`MMPOptions`: ``weights=[w_dist, w_size, w_health]`` or ``model=PATH``.
 
     Returns
     -------
@@ -202,7 +202,7 @@ def solve_clustered_mmp(instance: Instance, *, seed: int = 0, time_limit: float 
     time_limit, n_jobs, warm_start
         Accepted and unused (see the module docstring).
     **options
-        ``weights=[...]`` or ``model=PATH``.
+        :class:`MMPOptions`: ``weights=[...]`` or ``model=PATH``.
 
     Returns
     -------
