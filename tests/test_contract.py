@@ -17,10 +17,7 @@ from mrta_opt.testing import CLAUSES, PASSED, check_method
 
 #: Breaches the contract found in our own methods, until they are fixed (strict: a fix makes
 #: the test fail until the entry goes).
-KNOWN_BREACHES = {
-    ("clustered-ga", "warm_start"): "the warm start only orders each cluster's tasks; the "
-                                    "clusters themselves can make the result costlier",
-}
+KNOWN_BREACHES: dict[tuple[str, str], str] = {}
 
 
 def _methods(clause: str) -> list[Any]:

@@ -103,7 +103,7 @@ def _resolves(dotted: str) -> bool:
     return False
 
 
-@pytest.mark.parametrize("page", sorted(p.name for p in DOCS.glob("*.md")) + ["../README.md"])
+@pytest.mark.parametrize("page", [*sorted(p.name for p in DOCS.glob("*.md")), "../README.md"])
 def test_every_python_name_a_page_mentions_exists(page: str) -> None:
     """``mrta_opt.blocks.cluster.partition`` in a page is a module or attribute that imports:
     the pages move with the code."""

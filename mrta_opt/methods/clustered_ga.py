@@ -41,7 +41,7 @@ from mrta_opt.core.budget import Budget
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.options import Options, option
 from mrta_opt.core.result import Result
-from mrta_opt.core.solution import Solution
+from mrta_opt.core.solution import Solution, evaluate
 from mrta_opt.core.status import Status
 from mrta_opt.core.validate import Anything, OrNone, Whole
 from mrta_opt.core.workers import n_workers
@@ -82,10 +82,10 @@ class ClusteredGAOptions(Options):
     """Options of ``clustered-ga``."""
 
     # option() returns a dataclasses.field, whatever ruff infers from the annotation
-    params: GAParams | None = option(  # noqa: RUF009
+    params: GAParams | None = option(
         None, PARAMS, "the GA's parameters (None: GAParams' defaults)")
     n_init: int = option(10, Whole(1), "k-means restarts")
-    stop: Criterion | None = option(  # noqa: RUF009
+    stop: Criterion | None = option(
         None, CRITERION, "a criterion replacing the fitted polynomial rule")
     max_iterations: int | None = option(None, OrNone(Whole(1)),
                                         "also stop each GA after this many generations")
@@ -93,7 +93,7 @@ class ClusteredGAOptions(Options):
                                         "also stop after this many generations without gain")
     parallel_min_tasks: int = option(PARALLEL_MIN_TASKS, Whole(0),
                                      "fewer tasks run in-process, whatever n_jobs says")
-    executor: Any = option(  # noqa: RUF009
+    executor: Any = option(
         None, EXECUTOR, "run the GA stage on this executor (concurrent.futures, dask)")
 
 
@@ -300,6 +300,13 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
         "stopped_by_time": any(r.stopped_by == "MaxRuntime" for r in runs),
         "population": prm.population,
     }
+    if warm_start is not None:
+        # the warm start orders the tasks inside each cluster, but the clusters are k-means':
+        # a warm start that crosses them can be cheaper than every route the GA may find
+        ours, warm = evaluate(instance, Solution(routes)), evaluate(instance, warm_start)
+        info["kept_warm_start"] = bool(warm.cost < ours.cost)
+        if info["kept_warm_start"]:
+            routes = [list(r) for r in warm_start.routes]
     return Result(
         method="clustered-ga",
         status=Status.FEASIBLE,

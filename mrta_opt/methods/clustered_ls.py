@@ -80,7 +80,7 @@ class ClusteredLSOptions(Options):
 
     start: str = option("clustered-ga", Choice(START_METHODS), "the route set to improve")
     # option() returns a dataclasses.field, whatever ruff infers from the annotation
-    ga_options: ClusteredGAOptions | None = option(  # noqa: RUF009
+    ga_options: ClusteredGAOptions | None = option(
         None, GA_OPTIONS, "options of the clustered-ga start")
     n_neighbours: int = option(_LS.n_neighbours, Whole(1),
                                "tasks tried as partners of each task")

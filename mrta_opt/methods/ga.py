@@ -82,11 +82,11 @@ class GAOptions(Options):
     """Options of ``ga``."""
 
     # option() returns a dataclasses.field, whatever ruff infers from the annotation
-    params: GAParams | None = option(  # noqa: RUF009
+    params: GAParams | None = option(
         None, PARAMS, "the GA's parameters (None: NC_PARAMS, this GA's own defaults)")
     target: float | None = option(None, OrNone(Interval()),
                                   "stop once the best cost is at most this")
-    stop: Criterion | None = option(  # noqa: RUF009
+    stop: Criterion | None = option(
         None, CRITERION, "a criterion replacing the fitted rule (which a target replaces)")
     max_iterations: int | None = option(None, OrNone(Whole(1)),
                                         "also stop after this many generations")

@@ -15,7 +15,7 @@ On purpose (docs/MMP.md section 5): the robot-to-cluster cost is the pipeline's
 so clustered MMP and clustered GA share one partition-and-assign stage, as the paper says
 ("clustering time and assigning time are identical to GA with clustering").
 
-Both load the weights from ``models/mmp_weights.json`` unless given ``weights=[...]`` or
+Both load the weights from ``mrta_opt/models/mmp_weights.json`` unless given ``weights=[...]`` or
 ``model=PATH``; if the default file is missing they train the default weights in memory (a
 fraction of a second, deterministic) and say so in ``info["weights_source"]``.
 
@@ -85,7 +85,7 @@ class MMPOptions(Options):
 
     weights: tuple[float, ...] | None = option(None, WEIGHTS, "the bid weights to use")
     # option() returns a dataclasses.field, whatever ruff infers from the annotation
-    model: str | os.PathLike[str] | None = option(  # noqa: RUF009
+    model: str | os.PathLike[str] | None = option(
         None, MODEL, "a weights file (python -m mrta_opt train-mmp writes one)")
 
     def __post_init__(self) -> None:
@@ -115,7 +115,7 @@ def resolve_weights(options: MMPOptions | Mapping[str, Any]) -> tuple[NDArray[np
     from mrta_opt.blocks.imitation.train import train
 
     _, learned = train()
-    return learned.weights, "trained in memory (no models/mmp_weights.json)"
+    return learned.weights, "trained in memory (no mrta_opt/models/mmp_weights.json)"
 
 
 def _info(instance: Instance, p: Plan, solution: Solution, w: NDArray[np.float64],
