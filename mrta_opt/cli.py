@@ -104,6 +104,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--scenario", choices=("uniform", "fire"), default="uniform",
                    help="fire: buildings with size and health in a 100 x 100 arena (paper, sec. 7)")
     g.add_argument("--name", default=None)
+    g.add_argument("--objective", default="sum",
+                   help="what cost means: sum (total length, the paper's), makespan (the longest "
+                        "route) or sum+makespan (total + MAKESPAN_WEIGHT x longest)")
+    g.add_argument("--makespan-weight", type=float, default=1.0,
+                   help="the weight of the longest route under --objective sum+makespan")
     g.add_argument("-o", "--output", required=True)
 
     s = sub.add_parser("solve", help="solve an instance with a method")
@@ -164,6 +169,8 @@ def _generate(a: argparse.Namespace) -> int:
         inst = uniform(a.tasks, a.robots, a.seed, box=a.box,
                        max_tasks_per_robot=cap,  # type: ignore[arg-type]
                        return_to_start=a.return_to_start, name=a.name)
+    if a.objective != "sum" or a.makespan_weight != 1.0:
+        inst = inst.with_(objective=a.objective, makespan_weight=a.makespan_weight)
     write_instance(inst, a.output)
     print(f"wrote {a.output}: {inst.n_tasks} tasks, {inst.n_robots} robots, "
           f"max_tasks_per_robot={inst.max_tasks_per_robot}")
@@ -259,7 +266,8 @@ def _evaluate(a: argparse.Namespace) -> int:
     false_claims = check_claims(inst, ev, raw)
     if a.json:
         print(json.dumps({"feasible": ev.feasible, "reason": ev.reason, "cost": ev.cost,
-                          "makespan": ev.makespan, "lengths": list(ev.lengths),
+                          "makespan": ev.makespan, "length": ev.length,
+                          "objective": inst.objective, "lengths": list(ev.lengths),
                           "claims_hold": not false_claims, "false_claims": false_claims}))
     else:
         print(f"feasible: {'yes' if ev.feasible else 'no'}" + (f" ({ev.reason})" if ev.reason
@@ -268,6 +276,9 @@ def _evaluate(a: argparse.Namespace) -> int:
         # the file's to the last bit, on a 1e-6 box as on a 1e6 one
         print(f"cost: {ev.cost!r}")
         print(f"makespan: {ev.makespan!r}")
+        if inst.objective != "sum":  # the cost is then not the total length: show both
+            print(f"objective: {inst.objective}")
+            print(f"length: {ev.length!r}")
         for claim in false_claims:
             print(f"false claim: {claim}")
     return EXIT_OK if ev.feasible and not false_claims else EXIT_INFEASIBLE

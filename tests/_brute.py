@@ -68,3 +68,27 @@ def routing_optimum(inst: Instance) -> float:
             total += cache[key]
         best = min(best, total)
     return best
+
+
+def objective_optimum(inst: Instance) -> float:
+    """Minimum of the instance's objective (``inst.objective``: sum, makespan or sum+makespan)
+    over all feasible route sets, by the same enumeration (tiny instances only).
+
+    Each robot's route over its task set is the shortest one, which is optimal for every
+    objective here: each is non-decreasing in every route's length.
+    """
+    n_a, n_t, cap = inst.n_robots, inst.n_tasks, inst.cap
+    cache: dict[tuple[int, tuple[int, ...]], float] = {}
+    best = math.inf
+    for owner in itertools.product(range(n_a), repeat=n_t):
+        counts = np.bincount(owner, minlength=n_a)
+        if counts.max() > cap:
+            continue
+        lengths = []
+        for i in range(n_a):
+            key = (i, tuple(t for t in range(n_t) if owner[t] == i))
+            if key not in cache:
+                cache[key] = route_optimum(inst, *key)
+            lengths.append(cache[key])
+        best = min(best, inst.objective_value(math.fsum(lengths), max(lengths, default=0.0)))
+    return best

@@ -26,6 +26,8 @@ def uniform(
     max_tasks_per_robot: int | Literal["default"] | None = "default",
     return_to_start: bool = False,
     name: str | None = None,
+    objective: str = "sum",
+    makespan_weight: float = 1.0,
 ) -> Instance:
     """Robots, then tasks, drawn uniformly from ``[0, box]^2`` by ``default_rng(seed)``.
 
@@ -43,6 +45,8 @@ def uniform(
         Closed routes if true.
     name
         Defaults to ``"uniform-{n_tasks}x{n_robots}-seed{seed}"``.
+    objective, makespan_weight
+        As in :class:`~mrta_opt.core.instance.Instance`; they change no coordinate.
     """
     for fname, v, low in (("tasks", n_tasks, 0), ("robots", n_robots, 1)):
         if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < low:
@@ -66,6 +70,8 @@ def uniform(
         max_tasks_per_robot=cap,
         return_to_start=return_to_start,
         name=name if name is not None else f"uniform-{n_tasks}x{n_robots}-seed{seed}",
+        objective=objective,
+        makespan_weight=makespan_weight,
     )
 
 
@@ -76,6 +82,8 @@ def paper_case(
     box: float = 500.0,
     max_tasks_per_robot: int | Literal["default"] | None = "default",
     return_to_start: bool = False,
+    objective: str = "sum",
+    makespan_weight: float = 1.0,
 ) -> Instance:
     """The paper's Table 1 case ``case`` (1-5), named ``"case{case}-seed{seed}"``."""
     # an int first: a list or a dict as case is unhashable, and "in" would raise TypeError
@@ -83,4 +91,5 @@ def paper_case(
         raise InputError("case", f"is {case!r}; expected one of {sorted(PAPER_CASES)}")
     n_t, n_a = PAPER_CASES[case]
     return uniform(n_t, n_a, seed, box=box, max_tasks_per_robot=max_tasks_per_robot,
-                   return_to_start=return_to_start, name=f"case{case}-seed{seed}")
+                   return_to_start=return_to_start, name=f"case{case}-seed{seed}",
+                   objective=objective, makespan_weight=makespan_weight)

@@ -2,7 +2,8 @@
 
 See docs/PROBLEM.md for the contract: Euclidean float64 distances on the coordinates as
 given, every task done by exactly one robot, at most ``L_t`` tasks per robot, open routes unless
-``return_to_start``.
+``return_to_start``; the objective is the total length (``"sum"``, the paper's), the longest
+route (``"makespan"``) or ``"sum+makespan"`` (total plus ``makespan_weight`` times the longest).
 """
 
 from __future__ import annotations
@@ -18,7 +19,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from mrta_opt.core.errors import InfeasibleInstanceError, InputError
 
-__all__ = ["Instance", "as_points", "default_cap"]
+__all__ = ["OBJECTIVES", "Instance", "as_points", "default_cap"]
+
+#: The objectives an instance may state (docs/PROBLEM.md): what ``cost`` and every gap mean.
+OBJECTIVES = ("sum", "makespan", "sum+makespan")
 
 _FLOAT_MAX = float(np.finfo(np.float64).max)  # a Python float: int > float is exact
 
@@ -86,6 +90,12 @@ class Instance:
         Whether each robot's route closes back at its start.
     name
         A label carried into solution files and reports.
+    objective
+        What a solution's cost is: ``"sum"`` (total route length, the default), ``"makespan"``
+        (the longest route) or ``"sum+makespan"`` (total + ``makespan_weight`` x longest).
+    makespan_weight
+        The weight of the longest route under ``"sum+makespan"``: a finite number > 0, 1 by
+        default; any other objective takes only the default.
     attributes
         Optional per-task attributes (the fire scenario's ``size`` and ``health``), each of length
         ``N_t``.
@@ -111,6 +121,8 @@ class Instance:
     max_tasks_per_robot: int | None = None
     return_to_start: bool = False
     name: str = ""
+    objective: str = "sum"
+    makespan_weight: float = 1.0
     attributes: Mapping[str, NDArray[np.float64]] = field(default_factory=dict)
     extra: Mapping[str, Any] = field(default_factory=dict)
 
@@ -123,6 +135,8 @@ class Instance:
         name: str = "",
         attributes: Mapping[str, ArrayLike] | None = None,
         extra: Mapping[str, Any] | None = None,
+        objective: str = "sum",
+        makespan_weight: float = 1.0,
     ) -> None:
         r = as_points(robots, "robots")
         t = as_points(tasks, "tasks")
@@ -142,6 +156,7 @@ class Instance:
             raise InputError("return_to_start", f"is {return_to_start!r}; expected true or false")
         if not isinstance(name, str):
             raise InputError("name", f"is {name!r}; expected a string")
+        weight = _check_objective(objective, makespan_weight)
         n_a, n_t = len(r), len(t)
         _check_cost_is_finite(r, t, n_t + (n_a if return_to_start else 0))
         if n_a == 0 and n_t > 0:
@@ -172,6 +187,8 @@ class Instance:
         object.__setattr__(self, "max_tasks_per_robot", cap)
         object.__setattr__(self, "return_to_start", bool(return_to_start))
         object.__setattr__(self, "name", name)
+        object.__setattr__(self, "objective", objective)
+        object.__setattr__(self, "makespan_weight", weight)
         object.__setattr__(self, "attributes", attrs)
         object.__setattr__(self, "extra", dict(extra or {}))
 
@@ -212,6 +229,15 @@ class Instance:
         span = pts.max(axis=0) - pts.min(axis=0)
         return float(math.hypot(float(span[0]), float(span[1])))
 
+    def objective_value(self, length: float, makespan: float) -> float:
+        """The instance's objective for a route set of total ``length`` and longest route
+        ``makespan``: what ``cost``, bounds and gaps speak of."""
+        if self.objective == "sum":
+            return length
+        if self.objective == "makespan":
+            return makespan
+        return length + self.makespan_weight * makespan
+
     def with_(self, **changes: Any) -> Instance:
         """Return a copy with some fields replaced (validated again)."""
         fields: dict[str, Any] = {
@@ -222,6 +248,8 @@ class Instance:
             "name": self.name,
             "attributes": self.attributes,
             "extra": self.extra,
+            "objective": self.objective,
+            "makespan_weight": self.makespan_weight,
         }
         unknown = sorted(set(changes) - set(fields))
         if unknown:
@@ -234,8 +262,27 @@ class Instance:
         return (
             f"Instance(name={self.name!r}, n_robots={self.n_robots}, n_tasks={self.n_tasks}, "
             f"max_tasks_per_robot={self.max_tasks_per_robot}, "
-            f"return_to_start={self.return_to_start})"
+            f"return_to_start={self.return_to_start}"
+            + (f", objective={self.objective!r}" if self.objective != "sum" else "")
+            + (f", makespan_weight={self.makespan_weight}"
+               if self.objective == "sum+makespan" else "")
+            + ")"
         )
+
+
+def _check_objective(objective: Any, weight: Any) -> float:
+    """Check the objective and its weight once; return the weight as a float."""
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
+        raise InputError("objective", f"is {objective!r:.60}; expected one of {list(OBJECTIVES)}")
+    if isinstance(weight, bool) or not isinstance(weight, int | float | np.integer | np.floating):
+        raise InputError("makespan_weight", f"is {weight!r:.60}; expected a number > 0")
+    w = float(weight)
+    if not (math.isfinite(w) and w > 0):
+        raise InputError("makespan_weight", f"is {weight!r}; expected a finite number > 0")
+    if objective != "sum+makespan" and w != 1.0:
+        raise InputError("makespan_weight", f"is {weight!r}, but objective is {objective!r}; "
+                                            "the weight applies to objective sum+makespan only")
+    return w
 
 
 #: Head room below the float64 limit for the worst total cost: solvers and checks add, scale

@@ -39,7 +39,8 @@ __all__ = [
     "write_solution",
 ]
 
-_INSTANCE_KEYS = ("name", "robots", "tasks", "max_tasks_per_robot", "return_to_start")
+_INSTANCE_KEYS = ("name", "robots", "tasks", "max_tasks_per_robot", "return_to_start",
+                  "objective", "makespan_weight")
 
 
 def _umask() -> int:
@@ -250,6 +251,8 @@ def instance_from_dict(raw: Any, source: str | None = None) -> Instance:
             name=name,
             attributes=attributes,
             extra=extra,
+            objective=raw.get("objective", "sum"),
+            makespan_weight=raw.get("makespan_weight", 1.0),
         )
     except InputError as e:
         raise e.with_source(source) if source else e from None
@@ -270,6 +273,11 @@ def instance_to_dict(instance: Instance) -> dict[str, Any]:
         "max_tasks_per_robot": instance.max_tasks_per_robot,
         "return_to_start": instance.return_to_start,
     }
+    # the default objective is not written, so the files of sum instances stay as they were
+    if instance.objective != "sum":
+        out["objective"] = instance.objective
+    if instance.objective == "sum+makespan":
+        out["makespan_weight"] = instance.makespan_weight
     for key, val in instance.attributes.items():
         out[key] = val.tolist()
     out.update(instance.extra)

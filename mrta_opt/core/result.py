@@ -27,9 +27,11 @@ class Result:
         The routes, or ``None`` when the status carries none.
     cost, makespan
         Filled in by the independent check (:func:`mrta_opt.core.solution.evaluate`), never by the
-        method itself; ``None`` until checked.
+        method itself; ``None`` until checked. ``cost`` is the instance's objective
+        (``Instance.objective``: the total length by default, or the makespan, ...).
     lower_bound
-        A proven lower bound on the routing optimum, where the method has one.
+        A proven lower bound on the optimum of the instance's objective, where the method has
+        one.
     runtime_s
         Wall-clock seconds of the whole solve.
     seed
@@ -42,6 +44,8 @@ class Result:
         Method-specific facts (MILP nodes and gap, targets reached, ...); JSON-serialisable.
     checked
         Whether the solution passed the independent feasibility and cost check.
+    length
+        The total route length, whatever the objective; filled in by the check like ``cost``.
     """
 
     method: str
@@ -56,6 +60,7 @@ class Result:
     history: tuple[tuple[int, float], ...] = ()
     info: Mapping[str, Any] = field(default_factory=dict)
     checked: bool = False
+    length: float | None = None
 
     @property
     def gap(self) -> float | None:
@@ -87,6 +92,7 @@ class Result:
             "status": self.status.value,
             "cost": self.cost,
             "makespan": self.makespan,
+            "length": self.length,
             "lower_bound": self.lower_bound,
             "gap": self.gap,
             "runtime_s": self.runtime_s,
@@ -108,6 +114,7 @@ class Result:
             "routes": self.solution.to_lists() if self.solution is not None else None,
             "cost": self.cost,
             "makespan": self.makespan,
+            "length": self.length,
             "status": self.status.value,
             "lower_bound": self.lower_bound,
             "runtime_s": self.runtime_s,

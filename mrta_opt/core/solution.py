@@ -81,11 +81,14 @@ class Evaluation:
     reason
         Why not, when infeasible; ``""`` otherwise.
     cost
-        Total route length (min-sum objective); ``nan`` when the routes are malformed.
+        The instance's objective (``Instance.objective``): the total route length under
+        ``"sum"``, the longest route under ``"makespan"``; ``nan`` when the routes are malformed.
     makespan
         The longest route; ``nan`` when malformed.
     lengths
         Each robot's route length.
+    length
+        The total route length, whatever the objective; ``nan`` when malformed.
     """
 
     feasible: bool
@@ -93,6 +96,7 @@ class Evaluation:
     cost: float
     makespan: float
     lengths: tuple[float, ...]
+    length: float = math.nan
 
 
 def route_length(instance: Instance, robot: int, route: Sequence[int]) -> float:
@@ -128,7 +132,8 @@ def evaluate(instance: Instance, solution: Solution | Sequence[Sequence[int]]) -
     Returns
     -------
     Evaluation
-        Feasibility with the reason, total cost, makespan and per-robot lengths. Lengths are
+        Feasibility with the reason, the objective's cost, total length, makespan and per-robot
+        lengths. Lengths are
         computed even for an infeasible solution when every index is valid.
 
     Examples
@@ -159,11 +164,12 @@ def evaluate(instance: Instance, solution: Solution | Sequence[Sequence[int]]) -
                     nan, nan, (),
                 )
     lengths = tuple(route_length(instance, i, r) for i, r in enumerate(routes))
-    cost = float(math.fsum(lengths))
+    length = float(math.fsum(lengths))
     makespan = max(lengths, default=0.0)
+    cost = instance.objective_value(length, makespan)
 
     def bad(reason: str) -> Evaluation:
-        return Evaluation(False, reason, cost, makespan, lengths)
+        return Evaluation(False, reason, cost, makespan, lengths, length)
 
     for i, route in enumerate(routes):
         for t in route:
@@ -178,7 +184,7 @@ def evaluate(instance: Instance, solution: Solution | Sequence[Sequence[int]]) -
         missing = sorted(set(range(instance.n_tasks)) - seen.keys())
         more = f" and {len(missing) - 5} more" if len(missing) > 5 else ""
         return bad(f"tasks {missing[:5]}{more} are not assigned to any robot")
-    return Evaluation(True, "", cost, makespan, lengths)
+    return Evaluation(True, "", cost, makespan, lengths, length)
 
 
 def _number(value: Any) -> bool:

@@ -176,7 +176,7 @@ def check_result(instance: Instance, result: Result) -> Result:
             f"{'a' if result.solution is not None else 'no'} solution"
         )
     if result.solution is None:
-        return replace(result, cost=None, makespan=None, checked=False)
+        return replace(result, cost=None, makespan=None, length=None, checked=False)
     ev = evaluate(instance, result.solution)
     if not ev.feasible:
         raise CheckFailedError(f"{result.method} returned an infeasible solution: {ev.reason}")
@@ -198,7 +198,7 @@ def check_result(instance: Instance, result: Result) -> Result:
                                 f"{'unknown' if gap is None else f'{gap:.3g}'}); optimal means "
                                 f"a bound within {OPTIMAL_GAP:g} of the cost")}
     return replace(result, status=status, info=info, cost=ev.cost, makespan=ev.makespan,
-                   checked=True)
+                   length=ev.length, checked=True)
 
 
 def solve(

@@ -1,0 +1,82 @@
+"""Issue 16: the instance's objective (sum, makespan, sum+makespan), checked by evaluate, read
+and written in files, and optimised or refused by every method."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from mrta_opt import Instance
+from mrta_opt.cli import main
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.generate import uniform
+from mrta_opt.core.io import instance_from_dict, instance_to_dict
+from mrta_opt.core.solution import evaluate
+
+
+def _inst(objective: str = "sum", weight: float = 1.0) -> Instance:
+    return Instance(robots=[[0, 0], [10, 0]], tasks=[[3, 4], [3, 0], [10, 5]],
+                    objective=objective, makespan_weight=weight)
+
+
+def test_evaluate_gives_the_objective_and_both_lengths() -> None:
+    """cost is the objective; length and makespan are reported under every objective."""
+    routes = [[1, 0], [2]]  # lengths 3 + 4 = 7 and 5
+    for objective, weight, cost in (("sum", 1.0, 12.0), ("makespan", 1.0, 7.0),
+                                    ("sum+makespan", 0.5, 12.0 + 3.5)):
+        ev = evaluate(_inst(objective, weight), routes)
+        assert ev.feasible and ev.length == 12.0 and ev.makespan == 7.0
+        assert ev.cost == pytest.approx(cost)
+
+
+@pytest.mark.parametrize(("fields", "name"), [
+    ({"objective": "min-max"}, "objective"), ({"objective": 3}, "objective"),
+    ({"objective": None}, "objective"),
+    ({"objective": "sum+makespan", "makespan_weight": 0}, "makespan_weight"),
+    ({"objective": "sum+makespan", "makespan_weight": float("inf")}, "makespan_weight"),
+    ({"objective": "sum+makespan", "makespan_weight": True}, "makespan_weight"),
+    ({"objective": "makespan", "makespan_weight": 2.0}, "makespan_weight"),
+])
+def test_bad_objective_names_the_field(fields: dict, name: str) -> None:
+    with pytest.raises(InputError) as e:
+        Instance(robots=[[0, 0]], tasks=[[1, 1]], **fields)
+    assert e.value.field == name
+
+
+def test_json_round_trip_and_sum_files_unchanged() -> None:
+    """The objective survives a round trip; a sum instance's file has no new key."""
+    inst = uniform(5, 2, seed=1)
+    assert "objective" not in instance_to_dict(inst)
+    for objective, weight in (("makespan", 1.0), ("sum+makespan", 0.25)):
+        d = instance_to_dict(inst.with_(objective=objective, makespan_weight=weight))
+        back = instance_from_dict(json.loads(json.dumps(d)))
+        assert (back.objective, back.makespan_weight) == (objective, weight)
+        assert back.with_(objective="sum", makespan_weight=1.0).objective == "sum"
+
+
+def test_generate_objective_and_bad_value_exit_2(tmp_path: Path, capsys) -> None:
+    """generate --objective writes it; a bad value exits 2 with one line naming the field."""
+    p = tmp_path / "i.json"
+    args = ["generate", "--tasks", "6", "--robots", "2", "-o", str(p)]
+    assert main([*args, "--objective", "makespan"]) == 0
+    assert json.loads(p.read_text())["objective"] == "makespan"
+    capsys.readouterr()
+    q = tmp_path / "bad.json"
+    assert main(["generate", "--tasks", "6", "--robots", "2", "-o", str(q),
+                 "--objective", "longest"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "objective" in err[0] and not q.exists()
+
+
+def test_evaluate_command_shows_objective_and_length(tmp_path: Path, capsys) -> None:
+    inst = tmp_path / "i.json"
+    inst.write_text(json.dumps(instance_to_dict(_inst("makespan"))))
+    sol = tmp_path / "s.json"
+    sol.write_text(json.dumps({"routes": [[1, 0], [2]]}))
+    assert main(["evaluate", str(inst), str(sol), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["cost"] == 7.0 and out["length"] == 12.0 and out["objective"] == "makespan"
+    assert math.isclose(out["makespan"], 7.0)
