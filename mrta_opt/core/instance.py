@@ -1,9 +1,11 @@
 """The problem: robots with start positions, tasks with positions, and a per-robot task cap.
 
-See docs/PROBLEM.md for the contract: Euclidean float64 distances on the coordinates as
-given, every task done by exactly one robot, at most ``L_t`` tasks per robot, open routes unless
-``return_to_start``; the objective is the total length (``"sum"``, the paper's), the longest
-route (``"makespan"``) or ``"sum+makespan"`` (total plus ``makespan_weight`` times the longest).
+See docs/PROBLEM.md for the contract: travel costs from ``travel_costs`` (by default Euclidean
+float64 distances on the coordinates as given; a named metric; or a full matrix over starts and
+tasks, maybe asymmetric), every task done by exactly one robot, at most ``L_t`` tasks per
+robot, open routes unless ``return_to_start``; the objective is the total length (``"sum"``,
+the paper's), the longest route (``"makespan"``) or ``"sum+makespan"`` (total plus
+``makespan_weight`` times the longest).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mrta_opt.core.errors import InfeasibleInstanceError, InputError
+from mrta_opt.core.travel import GEO_LONGEST, metric_block, parse_travel_costs
 
 __all__ = ["OBJECTIVES", "Instance", "as_points", "default_cap"]
 
@@ -81,9 +84,10 @@ class Instance:
     Parameters
     ----------
     robots
-        Robot start positions, shape ``(N_a, 2)``.
+        Robot start positions, shape ``(N_a, 2)``; or, with a ``travel_costs`` matrix, just the
+        count ``N_a`` (the instance then has no coordinates).
     tasks
-        Task positions, shape ``(N_t, 2)``.
+        Task positions, shape ``(N_t, 2)``; or the count ``N_t`` with a matrix.
     max_tasks_per_robot
         The cap ``L_t`` of the paper's eq. 5, or ``None`` for no cap.
     return_to_start
@@ -101,6 +105,12 @@ class Instance:
         ``N_t``.
     extra
         Any other keys of the instance file, kept so that a round trip loses nothing.
+    travel_costs
+        How a leg is priced (docs/PROBLEM.md): ``None`` or ``"euclidean"`` (straight lines, the
+        default), a metric name (``euc_2d``, ``ceil_2d``, ``att``, ``geo``, ``manhattan``), or a
+        full ``(N_a + N_t) x (N_a + N_t)`` matrix, starts first then tasks, entry ``[a][b]`` the
+        cost from ``a`` to ``b`` (asymmetric allowed). Also ``{"metric": ...}`` or
+        ``{"matrix": ...}`` as in JSON. Stored as the metric's name or a read-only matrix.
 
     Raises
     ------
@@ -116,8 +126,8 @@ class Instance:
     5.0
     """
 
-    robots: NDArray[np.float64]
-    tasks: NDArray[np.float64]
+    _robots: NDArray[np.float64] | None
+    _tasks: NDArray[np.float64] | None
     max_tasks_per_robot: int | None = None
     return_to_start: bool = False
     name: str = ""
@@ -125,6 +135,9 @@ class Instance:
     makespan_weight: float = 1.0
     attributes: Mapping[str, NDArray[np.float64]] = field(default_factory=dict)
     extra: Mapping[str, Any] = field(default_factory=dict)
+    travel_costs: str | NDArray[np.float64] = "euclidean"
+    _n_robots: int = 0
+    _n_tasks: int = 0
 
     def __init__(
         self,
@@ -137,9 +150,14 @@ class Instance:
         extra: Mapping[str, Any] | None = None,
         objective: str = "sum",
         makespan_weight: float = 1.0,
+        travel_costs: Any = None,
     ) -> None:
-        r = as_points(robots, "robots")
-        t = as_points(tasks, "tasks")
+        costs = parse_travel_costs(travel_costs)
+        r, t = _points_or_count(robots, "robots", costs), _points_or_count(tasks, "tasks", costs)
+        if isinstance(r, int) != isinstance(t, int):
+            which = "robots" if isinstance(r, int) else "tasks"
+            raise InputError(which, "is a count but the other is coordinates; give robots and "
+                                    "tasks both as counts or both as [x, y] coordinates")
         cap: Any = max_tasks_per_robot
         if cap is not None:
             if isinstance(cap, bool) or not isinstance(cap, int | np.integer):
@@ -157,8 +175,14 @@ class Instance:
         if not isinstance(name, str):
             raise InputError("name", f"is {name!r}; expected a string")
         weight = _check_objective(objective, makespan_weight)
-        n_a, n_t = len(r), len(t)
-        _check_cost_is_finite(r, t, n_t + (n_a if return_to_start else 0))
+        n_a = r if isinstance(r, int) else len(r)
+        n_t = t if isinstance(t, int) else len(t)
+        legs = n_t + (n_a if return_to_start else 0)
+        if isinstance(costs, np.ndarray):
+            _check_matrix_size(costs, n_a, n_t, legs)
+        else:
+            assert not isinstance(r, int) and not isinstance(t, int)
+            _check_cost_is_finite(r, t, legs, costs)
         if n_a == 0 and n_t > 0:
             raise InfeasibleInstanceError("robots", f"is empty but there are {n_t} tasks")
         if cap is not None and n_a * cap < n_t:
@@ -182,8 +206,11 @@ class Instance:
                 k = int(np.flatnonzero(~np.isfinite(a))[0])
                 raise InputError(key, f"entry {k} is {a[k]!r}; expected a finite number")
             attrs[str(key)] = _readonly(a)
-        object.__setattr__(self, "robots", r)
-        object.__setattr__(self, "tasks", t)
+        object.__setattr__(self, "_robots", None if isinstance(r, int) else r)
+        object.__setattr__(self, "_tasks", None if isinstance(t, int) else t)
+        object.__setattr__(self, "_n_robots", n_a)
+        object.__setattr__(self, "_n_tasks", n_t)
+        object.__setattr__(self, "travel_costs", costs)
         object.__setattr__(self, "max_tasks_per_robot", cap)
         object.__setattr__(self, "return_to_start", bool(return_to_start))
         object.__setattr__(self, "name", name)
@@ -193,14 +220,66 @@ class Instance:
         object.__setattr__(self, "extra", dict(extra or {}))
 
     @property
+    def robots(self) -> NDArray[np.float64]:
+        """Robot start positions, ``(N_a, 2)``.
+
+        Raises
+        ------
+        InputError
+            Naming ``travel_costs``, when the instance has a matrix and no coordinates: whatever
+            asked needs coordinates, and there are none to give.
+        """
+        if self._robots is None:
+            raise _no_coordinates()
+        return self._robots
+
+    @property
+    def tasks(self) -> NDArray[np.float64]:
+        """Task positions, ``(N_t, 2)``; raises like :attr:`robots` without coordinates."""
+        if self._tasks is None:
+            raise _no_coordinates()
+        return self._tasks
+
+    @property
+    def has_coordinates(self) -> bool:
+        """Whether robots and tasks have positions (always, unless given as counts)."""
+        return self._robots is not None and self._tasks is not None
+
+    @property
+    def metric(self) -> str:
+        """The travel costs' name: a metric of :data:`~mrta_opt.core.travel.METRICS`, or
+        ``"matrix"``."""
+        return "matrix" if isinstance(self.travel_costs, np.ndarray) else str(self.travel_costs)
+
+    @property
+    def is_euclidean(self) -> bool:
+        """Whether legs cost straight-line distances between the coordinates (the default)."""
+        return self.metric == "euclidean"
+
+    @cached_property
+    def is_symmetric(self) -> bool:
+        """Whether every leg costs the same both ways: true for every metric, and for a matrix
+        equal to its transpose."""
+        m = self.travel_costs
+        return not isinstance(m, np.ndarray) or bool(np.array_equal(m, m.T))
+
+    def require_euclidean(self, user: str) -> None:
+        """Refuse, naming ``travel_costs``, unless legs cost straight lines: for a method or
+        block (``user``) that prices legs from the coordinates itself."""
+        if not self.is_euclidean:
+            raise InputError("travel_costs", f"is {self.metric!r}; {user} prices legs as "
+                                             "straight lines between coordinates, so it takes "
+                                             "only the default 'euclidean' travel costs")
+
+    @property
     def n_robots(self) -> int:
         """``N_a``, the number of robots."""
-        return len(self.robots)
+        return self._n_robots
 
     @property
     def n_tasks(self) -> int:
         """``N_t``, the number of tasks."""
-        return len(self.tasks)
+        return self._n_tasks
 
     @property
     def cap(self) -> int:
@@ -209,25 +288,51 @@ class Instance:
 
     @cached_property
     def robot_task(self) -> NDArray[np.float64]:
-        """Distances from each robot's start to each task, ``(N_a, N_t)``: the paper's ``c``."""
+        """Travel costs from each robot's start to each task, ``(N_a, N_t)``: the paper's
+        ``c``."""
+        if isinstance(self.travel_costs, np.ndarray):
+            return _readonly(np.ascontiguousarray(self.travel_costs[:self.n_robots,
+                                                                    self.n_robots:]))
         _check_matrix_fits(self.n_robots, self.n_tasks, "robots")
-        return _checked(_dist(self.robots, self.tasks), "robot_task")
+        return _checked(metric_block(self.metric, self.robots, self.tasks), "robot_task")
+
+    @cached_property
+    def task_robot(self) -> NDArray[np.float64]:
+        """Travel costs from each task back to each robot's start, ``(N_t, N_a)``: the closing
+        leg of a route that returns. ``robot_task.T`` unless the matrix is asymmetric."""
+        if isinstance(self.travel_costs, np.ndarray):
+            return _readonly(np.ascontiguousarray(self.travel_costs[self.n_robots:,
+                                                                    :self.n_robots]))
+        return self.robot_task.T  # every metric is symmetric
 
     @cached_property
     def task_task(self) -> NDArray[np.float64]:
-        """Distances between tasks, shape ``(N_t, N_t)``, zero on the diagonal."""
+        """Travel costs between tasks, shape ``(N_t, N_t)``, entry ``[i, j]`` from ``i`` to
+        ``j``; zero on the diagonal."""
+        if isinstance(self.travel_costs, np.ndarray):
+            return _readonly(np.ascontiguousarray(self.travel_costs[self.n_robots:,
+                                                                    self.n_robots:]))
         _check_matrix_fits(self.n_tasks, self.n_tasks, "tasks")
-        return _checked(_dist(self.tasks, self.tasks), "task_task")
+        d = metric_block(self.metric, self.tasks, self.tasks)
+        if self.metric != "euclidean":
+            np.fill_diagonal(d, 0.0)  # GEO's formula gives 1 from a node to itself
+        return _checked(d, "task_task")
 
     @cached_property
     def extent(self) -> float:
-        """The diagonal of the bounding box of every robot and task: the instance's length
-        scale, for tolerances that must not depend on the units (0 for fewer than 2 points)."""
+        """The instance's length scale, for tolerances that must not depend on the units: the
+        diagonal of the bounding box of every robot and task (0 for fewer than 2 points); the
+        largest entry of a matrix; for a rounding metric the diagonal plus one."""
+        if isinstance(self.travel_costs, np.ndarray):
+            return float(self.travel_costs.max(initial=0.0))
+        if self.metric == "geo":
+            return GEO_LONGEST
         pts = np.vstack([self.robots, self.tasks])
         if len(pts) < 2:
             return 0.0
         span = pts.max(axis=0) - pts.min(axis=0)
-        return float(math.hypot(float(span[0]), float(span[1])))
+        diagonal = float(math.hypot(float(span[0]), float(span[1])))
+        return diagonal if self.metric == "euclidean" else _METRIC_SLACK * diagonal + 1.0
 
     def objective_value(self, length: float, makespan: float) -> float:
         """The instance's objective for a route set of total ``length`` and longest route
@@ -241,8 +346,8 @@ class Instance:
     def with_(self, **changes: Any) -> Instance:
         """Return a copy with some fields replaced (validated again)."""
         fields: dict[str, Any] = {
-            "robots": self.robots,
-            "tasks": self.tasks,
+            "robots": self.n_robots if self._robots is None else self._robots,
+            "tasks": self.n_tasks if self._tasks is None else self._tasks,
             "max_tasks_per_robot": self.max_tasks_per_robot,
             "return_to_start": self.return_to_start,
             "name": self.name,
@@ -250,6 +355,7 @@ class Instance:
             "extra": self.extra,
             "objective": self.objective,
             "makespan_weight": self.makespan_weight,
+            "travel_costs": self.travel_costs,
         }
         unknown = sorted(set(changes) - set(fields))
         if unknown:
@@ -266,6 +372,7 @@ class Instance:
             + (f", objective={self.objective!r}" if self.objective != "sum" else "")
             + (f", makespan_weight={self.makespan_weight}"
                if self.objective == "sum+makespan" else "")
+            + ("" if self.is_euclidean else f", travel_costs={self.metric!r}")
             + ")"
         )
 
@@ -290,13 +397,52 @@ def _check_objective(objective: Any, weight: Any) -> float:
 _COST_HEADROOM = 2.0**-10
 
 
-def _check_cost_is_finite(r: NDArray[np.float64], t: NDArray[np.float64], legs: int) -> None:
+#: A leg of a metric other than euclidean costs at most this times the bounding box's diagonal,
+#: plus one for the rounding (manhattan: sqrt 2; att: 1 / sqrt 10)
+_METRIC_SLACK = 1.5
+
+
+def _no_coordinates() -> InputError:
+    return InputError("travel_costs", "is a matrix and robots and tasks were given as counts, "
+                                      "so the instance has no coordinates; this needs them")
+
+
+def _points_or_count(value: Any, field_name: str, costs: str | NDArray[np.float64]
+                     ) -> NDArray[np.float64] | int:
+    """Coordinates, or with a matrix a plain count (``"tasks": 12``)."""
+    if isinstance(value, int | np.integer) and not isinstance(value, bool):
+        if not isinstance(costs, np.ndarray):
+            raise InputError(field_name, f"is the count {value}; a count needs a travel_costs "
+                                         "matrix, otherwise give [x, y] coordinates")
+        if value < 0:
+            raise InputError(field_name, f"is {value}; expected a count >= 0")
+        return int(value)
+    return as_points(value, field_name)
+
+
+def _check_matrix_size(m: NDArray[np.float64], n_a: int, n_t: int, legs: int) -> None:
+    """A matrix must be ``(N_a + N_t)`` square, and no route set's total may overflow."""
+    if m.shape[0] != n_a + n_t:
+        raise InputError("travel_costs", f"matrix is {m.shape[0]} x {m.shape[1]}; expected "
+                                         f"{n_a + n_t} x {n_a + n_t} ({n_a} robots' starts, "
+                                         f"then {n_t} tasks)")
+    worst = float(m.max(initial=0.0)) * legs
+    if not worst <= _FLOAT_MAX * _COST_HEADROOM:
+        raise InputError("travel_costs", f"matrix's largest entry is {float(m.max())!r}, so a "
+                                         f"route set of {legs} legs could cost {worst:.3g}, "
+                                         "beyond what float64 holds safely "
+                                         f"({_FLOAT_MAX * _COST_HEADROOM:.3g}); rescale it")
+
+
+def _check_cost_is_finite(r: NDArray[np.float64], t: NDArray[np.float64], legs: int,
+                          metric: str = "euclidean") -> None:
     """Refuse coordinates on which some route set's total cost would overflow float64.
 
     Every leg is at most the diagonal of the points' bounding box, and a route set has at most
     ``legs`` of them (``N_t``, plus ``N_a`` closing legs when routes return), so ``legs *
     diagonal`` bounds every total cost. Each leg can be finite while the sum is not: evaluate()
-    then raised OverflowError, or a method reported ``cost inf``.
+    then raised OverflowError, or a method reported ``cost inf``. Another metric's leg is at
+    most :data:`_METRIC_SLACK` diagonals plus one.
     """
     if legs == 0 or len(r) + len(t) < 2:
         return
@@ -305,6 +451,8 @@ def _check_cost_is_finite(r: NDArray[np.float64], t: NDArray[np.float64], legs: 
         span = pts.max(axis=0) - pts.min(axis=0)  # inf when the difference itself overflows
         diagonal = math.hypot(float(span[0]), float(span[1]))
         worst = diagonal * legs
+        if metric != "euclidean":
+            worst = (_METRIC_SLACK * diagonal + 1.0) * legs
     if not worst <= _FLOAT_MAX * _COST_HEADROOM:
         size = f"{worst:.3g}" if math.isfinite(worst) else f"more than {_FLOAT_MAX:.3g}"
         across = f"{diagonal:.3g}" if math.isfinite(diagonal) else f"more than {_FLOAT_MAX:.3g}"
@@ -320,14 +468,6 @@ def _check_matrix_fits(n: int, m: int, field_name: str) -> None:
 
     # _dist holds the (n, m, 2) differences and the (n, m) result at once: 24 bytes an entry
     check_fits(24 * n * m, field_name, f"{n} x {m} distances: the matrix and its temporaries")
-
-
-def _dist(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    # hypot avoids the overflow of squaring large coordinates before the square root; an
-    # overflow in the difference itself is caught by _checked, so numpy's warning is muted
-    with np.errstate(over="ignore", invalid="ignore"):
-        diff = a[:, None, :] - b[None, :, :]
-        return np.hypot(diff[..., 0], diff[..., 1])
 
 
 def _checked(d: NDArray[np.float64], name: str) -> NDArray[np.float64]:

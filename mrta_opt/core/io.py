@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 _INSTANCE_KEYS = ("name", "robots", "tasks", "max_tasks_per_robot", "return_to_start",
-                  "objective", "makespan_weight")
+                  "objective", "makespan_weight", "travel_costs")
 
 
 def _umask() -> int:
@@ -234,6 +234,8 @@ def instance_from_dict(raw: Any, source: str | None = None) -> Instance:
         if name is None:
             name = ""
         n_t = len(raw["tasks"]) if isinstance(raw["tasks"], list) else -1
+        if isinstance(raw["tasks"], int) and not isinstance(raw["tasks"], bool):
+            n_t = raw["tasks"]  # a count, beside a travel_costs matrix
         attributes: dict[str, Any] = {}
         extra: dict[str, Any] = {}
         for key, val in raw.items():
@@ -253,6 +255,7 @@ def instance_from_dict(raw: Any, source: str | None = None) -> Instance:
             extra=extra,
             objective=raw.get("objective", "sum"),
             makespan_weight=raw.get("makespan_weight", 1.0),
+            travel_costs=raw.get("travel_costs"),
         )
     except InputError as e:
         raise e.with_source(source) if source else e from None
@@ -268,8 +271,8 @@ def instance_to_dict(instance: Instance) -> dict[str, Any]:
     """The JSON form of an instance; attributes and extra keys come after the standard ones."""
     out: dict[str, Any] = {
         "name": instance.name,
-        "robots": instance.robots.tolist(),
-        "tasks": instance.tasks.tolist(),
+        "robots": instance.robots.tolist() if instance.has_coordinates else instance.n_robots,
+        "tasks": instance.tasks.tolist() if instance.has_coordinates else instance.n_tasks,
         "max_tasks_per_robot": instance.max_tasks_per_robot,
         "return_to_start": instance.return_to_start,
     }
@@ -278,6 +281,11 @@ def instance_to_dict(instance: Instance) -> dict[str, Any]:
         out["objective"] = instance.objective
     if instance.objective == "sum+makespan":
         out["makespan_weight"] = instance.makespan_weight
+    # euclidean is not written either, so today's files round-trip byte for byte
+    if isinstance(instance.travel_costs, np.ndarray):
+        out["travel_costs"] = {"matrix": instance.travel_costs.tolist()}
+    elif not instance.is_euclidean:
+        out["travel_costs"] = {"metric": instance.metric}
     for key, val in instance.attributes.items():
         out[key] = val.tolist()
     out.update(instance.extra)

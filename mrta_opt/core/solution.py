@@ -6,6 +6,7 @@ any solver, so a solver bug cannot hide behind it.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -15,6 +16,7 @@ import numpy as np
 
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
+from mrta_opt.core.travel import metric_leg
 
 __all__ = ["CLAIM_TOLERANCE", "Evaluation", "Solution", "check_claims", "evaluate",
            "route_length"]
@@ -102,11 +104,15 @@ class Evaluation:
 def route_length(instance: Instance, robot: int, route: Sequence[int]) -> float:
     """Length of one robot's route: start to first task, then task to task, then home if closed.
 
-    Computed from coordinates with :func:`math.hypot`, independently of the instance's cached
-    distance matrices, so the check does not trust them either.
+    Computed from coordinates with :func:`math.hypot` (or the instance's metric, leg by leg
+    with :func:`~mrta_opt.core.travel.metric_leg`), independently of the instance's cached
+    distance matrices, so the check does not trust them either. With a ``travel_costs`` matrix
+    each leg is read from the matrix the user gave, in its direction.
     """
     if len(route) == 0:
         return 0.0
+    if not instance.is_euclidean:
+        return _route_cost(instance, robot, route)
     x, y = instance.robots[robot]
     total = 0.0
     for t in route:
@@ -117,6 +123,22 @@ def route_length(instance: Instance, robot: int, route: Sequence[int]) -> float:
         sx, sy = instance.robots[robot]
         total += math.hypot(sx - x, sy - y)
     return float(total)
+
+
+def _route_cost(instance: Instance, robot: int, route: Sequence[int]) -> float:
+    """:func:`route_length` under a matrix or a metric other than euclidean."""
+    m = instance.travel_costs
+    n_a = instance.n_robots
+    if isinstance(m, np.ndarray):
+        nodes = [robot, *(n_a + int(t) for t in route)]
+        if instance.return_to_start:
+            nodes.append(robot)
+        return float(sum(float(m[a, b]) for a, b in itertools.pairwise(nodes)))
+    pts = [instance.robots[robot], *(instance.tasks[t] for t in route)]
+    if instance.return_to_start:
+        pts.append(instance.robots[robot])
+    return float(sum(metric_leg(instance.metric, p, q)
+                     for p, q in itertools.pairwise(pts)))
 
 
 def evaluate(instance: Instance, solution: Solution | Sequence[Sequence[int]]) -> Evaluation:

@@ -1,0 +1,185 @@
+"""Travel costs beyond straight lines (issue 14): matrices, metrics, asymmetric costs."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.io import instance_from_dict, instance_to_dict
+from mrta_opt.core.solution import evaluate
+from mrta_opt.core.travel import METRICS, metric_block, metric_leg
+
+
+def _full_matrix(inst: Instance) -> np.ndarray:
+    """The (N_a + N_t) square matrix of an instance's travel costs, starts first."""
+    na, nt = inst.n_robots, inst.n_tasks
+    m = np.zeros((na + nt, na + nt))
+    m[:na, na:] = inst.robot_task
+    m[na:, :na] = inst.task_robot
+    m[na:, na:] = inst.task_task
+    pts = np.vstack([inst.robots, inst.robots])[:na]
+    m[:na, :na] = metric_block(inst.metric, pts, pts)
+    np.fill_diagonal(m, 0.0)
+    return m
+
+
+def _asym(n_a: int, n_t: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    m = rng.integers(1, 30, size=(n_a + n_t, n_a + n_t)).astype(float)
+    np.fill_diagonal(m, 0.0)
+    return m
+
+
+# --- the instance --------------------------------------------------------------------------------
+
+def test_default_is_euclidean_and_bit_identical() -> None:
+    rng = np.random.default_rng(1)
+    r, t = rng.random((3, 2)) * 100, rng.random((9, 2)) * 100
+    inst = Instance(r, t)
+    assert inst.metric == "euclidean" and inst.is_euclidean and inst.is_symmetric
+    diff = r[:, None, :] - t[None, :, :]
+    assert np.array_equal(inst.robot_task, np.hypot(diff[..., 0], diff[..., 1]))
+    assert np.array_equal(inst.task_robot, inst.robot_task.T)
+    routes = [[0, 1, 2], [3, 4, 5], [6, 7, 8]]
+    want = sum(
+        sum(math.hypot(*(b - a)) for a, b in itertools.pairwise([r[i], *t[route]]))
+        for i, route in enumerate(routes))
+    assert evaluate(inst, routes).cost == pytest.approx(want, rel=1e-15)
+    assert "travel_costs" not in instance_to_dict(inst)  # today's files stay as they were
+
+
+def test_matrix_blocks_and_direction() -> None:
+    m = [[0, 1, 2], [5, 0, 3], [7, 4, 0]]
+    inst = Instance(1, 2, travel_costs={"matrix": m}, return_to_start=True)
+    assert inst.metric == "matrix" and not inst.is_symmetric and not inst.has_coordinates
+    assert inst.robot_task.tolist() == [[1, 2]]
+    assert inst.task_task.tolist() == [[0, 3], [4, 0]]
+    assert inst.task_robot.tolist() == [[5], [7]]
+    assert evaluate(inst, [[0, 1]]).cost == 1 + 3 + 7
+    assert evaluate(inst, [[1, 0]]).cost == 2 + 4 + 5
+    assert evaluate(inst.with_(return_to_start=False), [[1, 0]]).cost == 2 + 4
+    with pytest.raises(InputError, match="travel_costs"):
+        _ = inst.robots
+
+
+def test_matrix_with_coordinates_keeps_them_for_plots() -> None:
+    m = np.array([[0, 9, 9], [1, 0, 9], [1, 1, 0]], dtype=float)
+    inst = Instance([[0, 0]], [[1, 0], [2, 0]], travel_costs=m)
+    assert inst.has_coordinates and inst.robots.tolist() == [[0, 0]]
+    assert evaluate(inst, [[0, 1]]).cost == 18  # from the matrix, not the 2.0 of the line
+
+
+@pytest.mark.parametrize("metric", METRICS)
+def test_metric_block_agrees_with_metric_leg(metric: str) -> None:
+    rng = np.random.default_rng(2)
+    pts = rng.random((12, 2)) * (90 if metric == "geo" else 1000)
+    if metric == "geo":
+        pts[:, 1] *= 2  # longitude to 180
+    block = metric_block(metric, pts, pts)
+    for i, j in itertools.product(range(12), repeat=2):
+        assert block[i, j] == metric_leg(metric, pts[i], pts[j])
+    assert np.array_equal(block, block.T)
+    inst = Instance(pts[:2], pts[2:], travel_costs={"metric": metric}, return_to_start=True)
+    routes = [[0, 3, 5, 7, 9], [1, 2, 4, 6, 8]]
+    full = _full_matrix(inst)
+    want = sum(sum(full[a, b] for a, b in itertools.pairwise([i, *(2 + t for t in r), i]))
+               for i, r in enumerate(routes))
+    assert evaluate(inst, routes).cost == pytest.approx(want, rel=1e-12)
+
+
+def test_tsplib_metric_values() -> None:
+    # hand-worked: TSPLIB 95 section 2's formulas
+    assert metric_leg("euc_2d", (0, 0), (1, 1)) == 1.0  # nint(1.414)
+    assert metric_leg("euc_2d", (0, 0), (1.5, 2)) == 3.0  # nint(2.5) rounds up
+    assert metric_leg("ceil_2d", (0, 0), (1, 1)) == 2.0
+    assert metric_leg("att", (0, 0), (10, 0)) == 4.0  # sqrt(10) = 3.16, nint 3 < r so 4
+    assert metric_leg("att", (0, 0), (0, math.sqrt(90))) == 3.0  # r = 3.0 exactly
+    assert metric_leg("manhattan", (0, 0), (3, -4)) == 7.0
+    assert metric_leg("euclidean", (0, 0), (3, 4)) == 5.0
+
+
+@pytest.mark.parametrize("metric", METRICS)
+def test_json_round_trip(metric: str) -> None:
+    inst = Instance([[0, 0]], [[1, 2], [30, 40]], travel_costs=metric)
+    back = instance_from_dict(instance_to_dict(inst))
+    assert back.metric == metric
+    assert np.array_equal(back.robot_task, inst.robot_task)
+
+
+def test_json_matrix_with_counts_round_trip() -> None:
+    m = _asym(2, 3, 0)
+    raw = {"robots": 2, "tasks": 3, "travel_costs": {"matrix": m.tolist()}, "size": [1, 2, 3]}
+    inst = instance_from_dict(raw)
+    assert (inst.n_robots, inst.n_tasks) == (2, 3)
+    assert inst.attributes["size"].tolist() == [1, 2, 3]  # a per-task list with a count
+    out = instance_to_dict(inst)
+    assert out["robots"] == 2 and out["tasks"] == 3
+    assert out["travel_costs"] == {"matrix": m.tolist()}
+    assert np.array_equal(instance_from_dict(out).travel_costs, m)
+
+
+def test_metric_on_ten_thousand_tasks_needs_no_matrix_in_json() -> None:
+    rng = np.random.default_rng(0)
+    inst = Instance(rng.random((5, 2)), rng.random((10_000, 2)), travel_costs="euc_2d")
+    out = instance_to_dict(inst)
+    assert out["travel_costs"] == {"metric": "euc_2d"}
+
+
+@pytest.mark.parametrize(("kw", "match"), [
+    ({"travel_costs": {"metric": "chebyshev"}}, "metric is 'chebyshev'"),
+    ({"travel_costs": "chebyshev"}, "metric is 'chebyshev'"),
+    ({"travel_costs": {"metric": "geo", "matrix": []}}, "has keys"),
+    ({"travel_costs": {"matrx": []}}, "has keys"),
+    ({"travel_costs": 3}, "expected a list of rows"),
+    ({"travel_costs": {"matrix": [[0, 1, 2], [1, 0, 2]]}}, "row 0 has 3 entries; expected 2"),
+    ({"travel_costs": {"matrix": [[0, 1], [1, 0]]}}, r"is 2 x 2; expected 3 x 3"),
+    ({"travel_costs": {"matrix": [[0, 1, 2], [1, 0, 2], [1, 1, 5]]}},
+     r"entry \[2\]\[2\] is 5.0; expected 0 on the diagonal"),
+    ({"travel_costs": {"matrix": [[0, 1, 2], [1, 0, -2], [1, 1, 0]]}},
+     r"entry \[1\]\[2\] is -2.0; expected a finite number >= 0"),
+    ({"travel_costs": np.array([[0, 1, 2], [1, 0, np.inf], [1, 1, 0]])},
+     r"entry \[1\]\[2\] is inf"),
+    ({"travel_costs": np.array([[0, 1, 2], [1, 0, np.nan], [1, 1, 0]])},
+     r"entry \[1\]\[2\] is nan"),
+    ({"travel_costs": {"matrix": [[0, 1, 2], [1, 0, "2"], [1, 1, 0]]}},
+     r"entry \[1\]\[2\] is '2'; expected a number"),
+    ({"travel_costs": {"matrix": [[0, 1, 2], [1, 0, True], [1, 1, 0]]}},
+     r"entry \[1\]\[2\] is True"),
+    ({"travel_costs": {"matrix": [[0, 1, 2], [1, 0, 1e308], [1, 1, 0]]}}, "rescale it"),
+])
+def test_bad_travel_costs_name_the_field_and_entry(kw: dict, match: str) -> None:
+    with pytest.raises(InputError, match=match) as e:
+        Instance(1, 2, **kw) if "matrix" in str(kw) or isinstance(
+            kw["travel_costs"], np.ndarray) else Instance([[0, 0]], [[1, 1], [2, 2]], **kw)
+    assert e.value.field == "travel_costs"
+
+
+def test_counts_need_a_matrix_and_both() -> None:
+    with pytest.raises(InputError, match="a count needs a travel_costs matrix") as e:
+        Instance(1, 2)
+    assert e.value.field == "robots"
+    with pytest.raises(InputError, match="both as counts") as e:
+        Instance(1, [[0, 0], [1, 1]], travel_costs=np.zeros((3, 3)))
+    with pytest.raises(InputError, match="expected a count >= 0"):
+        Instance(-1, 2, travel_costs=np.zeros((1, 1)))
+
+
+def test_bad_matrix_in_a_file_exits_2_naming_the_entry(tmp_path) -> None:
+    import json
+    import subprocess
+    import sys
+    src = tmp_path / "bad.json"
+    src.write_text(json.dumps({"robots": 1, "tasks": 2,
+                               "travel_costs": {"matrix": [[0, 1, 2], [1, 0, -3], [1, 1, 0]]}}))
+    out = tmp_path / "sol.json"
+    proc = subprocess.run([sys.executable, "-m", "mrta_opt", "solve", str(src), "--method",
+                           "nearest", "-o", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "travel_costs" in proc.stderr and "[1][2]" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not out.exists()
