@@ -219,12 +219,13 @@ def test_json_nested_100000_deep_exits_2(tmp_path: Path, inst_file: Path, what: 
 
 @pytest.mark.parametrize(("text", "field"), [
     ("DIMENSION : five\nEDGE_WEIGHT_TYPE : EUC_2D\n", "DIMENSION"),
-    ("DIMENSION : 3\nEDGE_WEIGHT_TYPE : GEO\n", "EDGE_WEIGHT_TYPE"),
+    ("DIMENSION : 3\nEDGE_WEIGHT_TYPE : XRAY1\n", "EDGE_WEIGHT_TYPE"),
     (None, "file"),
 ])
 def test_bad_tsplib_files_exit_2(tmp_path: Path, text: str | None, field: str,
                                  capsys) -> None:
-    """A non-numeric DIMENSION, a GEO file and a folder named x.tsp: exit 2 naming the field."""
+    """A non-numeric DIMENSION, an XRAY1 file and a folder named x.tsp: exit 2 naming the
+    field."""
     tsp = tmp_path / "x.tsp"
     if text is None:
         tsp.mkdir()

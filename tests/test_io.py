@@ -207,12 +207,25 @@ def test_tsplib_with_separate_robots(tmp_path: Path) -> None:
         ("", "is empty"),
         (TSP.replace("DIMENSION : 4", "DIMENSION : 5"), "DIMENSION"),
         (TSP.replace("3 6 8", "3 nan 8"), "non-finite"),
-        ("NAME : x\nTYPE : TSP\nEOF\n", "NODE_COORD_SECTION"),
+        ("NAME : x\nTYPE : TSP\nEDGE_WEIGHT_TYPE : EUC_2D\nEOF\n", "NODE_COORD_SECTION"),
         (TSP.replace("DIMENSION : 4", "DIMENSION : five"), "DIMENSION: is 'five'"),
         (TSP.replace("3 6 8", "2 6 8"), "node id 2 is repeated"),
         (TSP.replace("EDGE_WEIGHT_TYPE : EUC_2D\n", ""), "EDGE_WEIGHT_TYPE: is missing"),
-        *[(TSP.replace("EUC_2D", kind), f"EDGE_WEIGHT_TYPE: is '{kind}'; only EUC_2D")
-          for kind in ("GEO", "ATT", "CEIL_2D", "EXPLICIT")],
+        *[(TSP.replace("EUC_2D", kind), f"EDGE_WEIGHT_TYPE: is '{kind}'; expected one of")
+          for kind in ("MAN_2D", "EUC_3D", "XRAY1", "SPECIAL")],
+        (TSP.replace("EUC_2D", "EXPLICIT"), "EDGE_WEIGHT_FORMAT: is None; expected one of"),
+        (TSP.replace("EUC_2D", "EXPLICIT\nEDGE_WEIGHT_FORMAT : UPPER_COL"),
+         "EDGE_WEIGHT_FORMAT: is 'UPPER_COL'"),
+        (TSP.replace("EUC_2D", "EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX"),
+         "EDGE_WEIGHT_SECTION: is missing"),
+        (TSP.replace("EUC_2D", "EXPLICIT\nEDGE_WEIGHT_FORMAT : UPPER_ROW").replace(
+            "EOF", "EDGE_WEIGHT_SECTION\n1 2 3 4 5\nEOF"),
+         "has 5 numbers; UPPER_ROW for DIMENSION 4 has 6"),
+        (TSP.replace("EUC_2D", "EXPLICIT\nEDGE_WEIGHT_FORMAT : UPPER_ROW").replace(
+            "EOF", "EDGE_WEIGHT_SECTION\n1 2 3 4 5 -6\nEOF"), "travel_costs: matrix entry"),
+        (TSP.replace("1 0 0", "1 0 0 0"), "expected 'id x y'"),
+        (TSP.replace("EOF", "DEPOT_SECTION\n7\n-1\nEOF"),
+         "DEPOT_SECTION: is node 7; expected 1..4"),
     ],
 )
 def test_malformed_tsplib(tmp_path: Path, content: str, fragment: str) -> None:

@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from mrta_opt import solve
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
-from mrta_opt.core.io import instance_from_dict, instance_to_dict
+from mrta_opt.core.io import instance_from_dict, instance_to_dict, read_instance, read_tsplib
 from mrta_opt.core.solution import evaluate
+from mrta_opt.core.status import Status
 from mrta_opt.core.travel import METRICS, metric_block, metric_leg
 
 
@@ -183,3 +186,73 @@ def test_bad_matrix_in_a_file_exits_2_naming_the_entry(tmp_path) -> None:
     assert "travel_costs" in proc.stderr and "[1][2]" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+# --- TSPLIB --------------------------------------------------------------------------------------
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.mark.parametrize(("name", "metric", "optimum"), [
+    ("burma14", "geo", 3323), ("gr17", "matrix", 2085), ("att48", "att", 10628),
+    pytest.param("kroA100", "euc_2d", 21282, marks=pytest.mark.slow),
+])
+def test_published_tsplib_optimum_reproduced_by_milp(name: str, metric: str,
+                                                     optimum: int) -> None:
+    """One robot, closed route: TSPLIB's published optimal tour length, proven optimal."""
+    folder = DATA if name != "kroA100" else Path(__file__).parents[1] / "benchmarks" / "data"
+    inst = read_tsplib(folder / f"{name}.tsp", return_to_start=True)
+    assert inst.metric == metric and inst.n_robots == 1
+    res = solve(inst, "milp", time_limit=120)
+    assert res.status is Status.OPTIMAL
+    assert res.cost == optimum
+
+
+def _gr17_full() -> np.ndarray:
+    return read_tsplib(DATA / "gr17.tsp").travel_costs
+
+
+@pytest.mark.parametrize("fmt", ["FULL_MATRIX", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW",
+                                 "LOWER_DIAG_ROW"])
+def test_explicit_formats_give_the_same_matrix(tmp_path: Path, fmt: str) -> None:
+    full = _gr17_full()
+    n = len(full)
+    if fmt == "FULL_MATRIX":
+        values = [full[i, j] for i in range(n) for j in range(n)]
+    else:
+        upper, diag = fmt.startswith("UPPER"), "DIAG" in fmt
+        values = [full[i, j] for i in range(n) for j in range(n)
+                  if (j > i if upper else j < i) or (diag and i == j)]
+    body = "\n".join(" ".join(str(int(v)) for v in values[k:k + 7])
+                     for k in range(0, len(values), 7))
+    p = tmp_path / "g.tsp"
+    p.write_text(f"NAME: g\nTYPE: TSP\nDIMENSION: {n}\nEDGE_WEIGHT_TYPE: EXPLICIT\n"
+                 f"EDGE_WEIGHT_FORMAT: {fmt}\nEDGE_WEIGHT_SECTION\n{body}\nEOF\n")
+    assert np.array_equal(read_tsplib(p).travel_costs, full)
+
+
+def test_asymmetric_full_matrix_and_depot(tmp_path: Path) -> None:
+    """An .atsp FULL_MATRIX stays asymmetric; a DEPOT_SECTION node is the robots' start."""
+    m = _asym(0, 5, 4)
+    body = "\n".join(" ".join(str(int(v)) for v in row) for row in m)
+    p = tmp_path / "a.atsp"
+    p.write_text("NAME: a\nTYPE: ATSP\nDIMENSION: 5\nEDGE_WEIGHT_TYPE: EXPLICIT\n"
+                 f"EDGE_WEIGHT_FORMAT: FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\n"
+                 "DEPOT_SECTION\n3\n-1\nEOF\n")
+    inst = read_instance(p)
+    assert not inst.is_symmetric and (inst.n_robots, inst.n_tasks) == (1, 4)
+    order = [2, 0, 1, 3, 4]  # the depot (node 3) first, then the others in file order
+    assert np.array_equal(inst.travel_costs, m[np.ix_(order, order)])
+    two = read_tsplib(p, n_robots=2)
+    assert two.robot_task.tolist() == [m[2, [0, 1, 3, 4]].tolist()] * 2
+
+
+def test_euc_2d_file_with_coordinates_and_a_depot(tmp_path: Path) -> None:
+    p = tmp_path / "v.vrp"
+    p.write_text("NAME: v\nTYPE: CVRP\nDIMENSION: 3\nEDGE_WEIGHT_TYPE: CEIL_2D\nCAPACITY: 5\n"
+                 "NODE_COORD_SECTION\n1 0 0\n2 1 1\n3 5 5\nDEMAND_SECTION\n1 0\n2 1\n3 1\n"
+                 "DEPOT_SECTION\n2\n-1\nEOF\n")
+    inst = read_instance(p)
+    assert inst.metric == "ceil_2d" and inst.robots.tolist() == [[1, 1]]
+    assert inst.tasks.tolist() == [[0, 0], [5, 5]]
+    assert inst.robot_task.tolist() == [[2.0, 6.0]]  # ceil(1.41), ceil(5.66)

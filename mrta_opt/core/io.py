@@ -293,8 +293,9 @@ def instance_to_dict(instance: Instance) -> dict[str, Any]:
 
 
 def read_instance(path: str | os.PathLike[str]) -> Instance:
-    """Read an instance file: JSON per docs/PROBLEM.md, or TSPLIB for a ``.tsp`` suffix."""
-    if str(path).lower().endswith(".tsp"):
+    """Read an instance file: JSON per docs/PROBLEM.md, or TSPLIB for a ``.tsp``, ``.atsp`` or
+    ``.vrp`` suffix."""
+    if str(path).lower().endswith((".tsp", ".atsp", ".vrp")):
         return read_tsplib(path)
     raw = read_json(path)
     try:
@@ -390,25 +391,92 @@ def _finite(obj: Any) -> Any:
     return obj
 
 
-def _check_node_ids(text: str, src: str) -> None:
-    """Refuse a NODE_COORD_SECTION whose node ids repeat (vrplib drops the ids silently)."""
-    seen: dict[str, int] = {}
-    inside = False
+#: EDGE_WEIGHT_TYPEs read as the metric of that name on the coordinates (core/travel.py)
+_TSPLIB_METRICS = {"EUC_2D": "euc_2d", "CEIL_2D": "ceil_2d", "ATT": "att", "GEO": "geo"}
+#: EDGE_WEIGHT_FORMATs of an EXPLICIT matrix, and which entries [i][j] each lists, row by row
+_TSPLIB_FORMATS = ("FULL_MATRIX", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW", "LOWER_DIAG_ROW")
+
+
+def _tsplib_parts(text: str, src: str) -> tuple[dict[str, str], dict[str, list[list[str]]]]:
+    """Split a TSPLIB file into its ``KEY : value`` lines and its sections' rows of words.
+
+    A line that starts with a letter is a keyword, a ``..._SECTION`` or ``EOF``; any other
+    line is data of the section it follows.
+    """
+    header: dict[str, str] = {}
+    sections: dict[str, list[list[str]]] = {}
+    current: list[list[str]] | None = None
     for number, line in enumerate(text.splitlines(), start=1):
         words = line.split()
         if not words:
             continue
-        if words[0].upper().startswith("NODE_COORD_SECTION"):
-            inside = True
+        if not (words[0][0].isalpha() or words[0][0] == "_"):
+            if current is None:
+                raise InputError("file", f"line {number} has data outside any section: "
+                                         f"{line.strip()!r:.40}", src)
+            current.append(words)
             continue
-        if not inside:
-            continue
-        if words[0].upper() == "EOF" or words[0].upper().endswith("_SECTION"):
+        key, _, value = line.partition(":")
+        key = key.strip().upper()
+        if key == "EOF":
             break
+        if key.endswith("_SECTION"):
+            if key in sections:
+                raise InputError(key, f"appears twice (line {number})", src)
+            current = sections[key] = []
+            if value.strip():  # a section whose first row shares its line
+                current.append(value.split())
+            continue
+        current = None
+        header[key] = value.strip()
+    return header, sections
+
+
+def _check_node_ids(rows: list[list[str]], section: str, src: str) -> None:
+    """Refuse a section whose node ids repeat."""
+    seen: dict[str, int] = {}
+    for k, words in enumerate(rows):
         if words[0] in seen:
-            raise InputError("NODE_COORD_SECTION", f"node id {words[0]} is repeated (lines "
-                                                   f"{seen[words[0]]} and {number})", src)
-        seen[words[0]] = number
+            raise InputError(section, f"node id {words[0]} is repeated (rows {seen[words[0]] + 1}"
+                                      f" and {k + 1})", src)
+        seen[words[0]] = k
+
+
+def _tsplib_points(rows: list[list[str]], section: str, src: str) -> np.ndarray:
+    _check_node_ids(rows, section, src)
+    for k, words in enumerate(rows):
+        if len(words) != 3:
+            raise InputError(section, f"row {k + 1} is {' '.join(words)!r:.40}; expected 'id x y' "
+                                      "(2-D coordinates)", src)
+    try:
+        return np.array([[float(w[1]), float(w[2])] for w in rows], dtype=np.float64).reshape(
+            len(rows), 2)
+    except ValueError:
+        raise InputError(section, "has non-numeric coordinates", src) from None
+
+
+def _tsplib_matrix(words: list[str], fmt: str, n: int, src: str) -> np.ndarray:
+    """The ``n x n`` matrix of an EDGE_WEIGHT_SECTION in format ``fmt``."""
+    try:
+        values = np.array([float(w) for w in words], dtype=np.float64)
+    except ValueError:
+        raise InputError("EDGE_WEIGHT_SECTION", "has a non-numeric entry", src) from None
+    if fmt == "FULL_MATRIX":
+        rows, cols = np.indices((n, n)).reshape(2, -1)
+    else:
+        upper, diag = fmt.startswith("UPPER"), "DIAG" in fmt
+        pairs = [(i, j) for i in range(n) for j in range(n)
+                 if (j > i if upper else j < i) or (diag and i == j)]
+        rows = np.array([p[0] for p in pairs], dtype=np.intp)
+        cols = np.array([p[1] for p in pairs], dtype=np.intp)
+    if len(values) != len(rows):
+        raise InputError("EDGE_WEIGHT_SECTION", f"has {len(values)} numbers; {fmt} for DIMENSION "
+                                                f"{n} has {len(rows)}", src)
+    m = np.zeros((n, n))
+    m[rows, cols] = values
+    if fmt != "FULL_MATRIX":
+        m[cols, rows] = values
+    return m
 
 
 def read_tsplib(
@@ -419,27 +487,28 @@ def read_tsplib(
     max_tasks_per_robot: int | None = None,
     return_to_start: bool = False,
 ) -> Instance:
-    """Read a TSPLIB ``.tsp`` file's NODE_COORD_SECTION as tasks (with the ``vrplib`` package).
+    """Read a TSPLIB file (``.tsp``, ``.atsp``, ``.vrp``) as an instance, its travel costs
+    honoured (docs/PROBLEM.md, "TSPLIB files").
 
-    Only ``EDGE_WEIGHT_TYPE : EUC_2D`` is read. Its distances are the exact float64 Euclidean
-    ones of docs/PROBLEM.md, not TSPLIB's rounded ``nint``, so TSPLIB's published optima are
-    not comparable to mrta_opt's costs. Other types (GEO, ATT, CEIL_2D, EXPLICIT, ...) and
-    repeated node ids are refused.
+    ``EDGE_WEIGHT_TYPE`` ``EUC_2D``, ``CEIL_2D``, ``ATT`` and ``GEO`` become that metric on the
+    NODE_COORD_SECTION (TSPLIB's rounded distances, so its published optima are this toolkit's
+    costs); ``EXPLICIT`` becomes a ``travel_costs`` matrix from the EDGE_WEIGHT_SECTION in one
+    of :data:`_TSPLIB_FORMATS`, coordinates (NODE_COORD or DISPLAY_DATA) kept for plots when
+    given. Any other type or format, and repeated node ids, are refused naming the field.
 
     Parameters
     ----------
     path
-        The ``.tsp`` file.
+        The file.
     robots
-        Robot start positions; by default ``n_robots`` robots all start at the first node, which
-        is then not a task.
+        Robot start positions (not with EXPLICIT); by default ``n_robots`` robots all start at
+        the depot (a ``.vrp`` file's first DEPOT_SECTION node) or else the first node, which is
+        then not a task.
     n_robots
-        How many robots start at the first node when ``robots`` is not given.
+        How many robots start at that node when ``robots`` is not given.
     max_tasks_per_robot, return_to_start
         As in :class:`Instance`.
     """
-    import vrplib
-
     _check_path(path)
     src = str(path)
     try:
@@ -452,45 +521,80 @@ def read_tsplib(
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise InputError("file", f"is not UTF-8 (byte at {e.start})", src) from None
-    try:
-        raw = vrplib.read_instance(src, compute_edge_weights=False)
-    except Exception as e:  # vrplib raises bare ValueError/TypeError/IndexError on bad files
-        raise InputError("file", f"is not a readable TSPLIB file ({type(e).__name__}: {e})",
-                         src) from None
-    coords = raw.get("node_coord")
-    if coords is None:
-        raise InputError("NODE_COORD_SECTION", "is missing", src)
-    try:
-        pts = np.asarray(coords, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError("NODE_COORD_SECTION", "has non-numeric coordinates", src) from None
-    dim = raw.get("dimension")
-    if dim is not None:
+    header, sections = _tsplib_parts(text, src)
+    dim: int | None = None
+    if "DIMENSION" in header:
         try:
-            dim = int(dim)
-        except (TypeError, ValueError):
-            raise InputError("DIMENSION", f"is {dim!r}; expected a whole number", src) from None
-        if dim != len(pts):
-            raise InputError("DIMENSION", f"is {dim} but NODE_COORD_SECTION has {len(pts)} nodes",
-                             src)
-    kind = raw.get("edge_weight_type")
+            dim = int(header["DIMENSION"])
+        except ValueError:
+            raise InputError("DIMENSION", f"is {header['DIMENSION']!r}; expected a whole number",
+                             src) from None
+    kind = header.get("EDGE_WEIGHT_TYPE")
     if kind is None:
-        raise InputError("EDGE_WEIGHT_TYPE", "is missing; expected EUC_2D", src)
-    if str(kind).strip().upper() != "EUC_2D":
-        # GEO (latitude/longitude), ATT (pseudo-Euclidean), CEIL_2D, EXPLICIT matrices...: each
-        # prices a leg differently, and reading their numbers as plain coordinates is wrong
-        raise InputError("EDGE_WEIGHT_TYPE", f"is {kind!r}; only EUC_2D is supported (Euclidean "
-                                             "distances on the coordinates)", src)
-    _check_node_ids(text, src)
+        raise InputError("EDGE_WEIGHT_TYPE", "is missing; expected one of "
+                                             f"{[*_TSPLIB_METRICS, 'EXPLICIT']}", src)
+    kind = kind.upper()
+    pts: np.ndarray | None = None
+    matrix: np.ndarray | None = None
+    if kind in _TSPLIB_METRICS:
+        if "NODE_COORD_SECTION" not in sections:
+            raise InputError("NODE_COORD_SECTION", "is missing", src)
+        pts = _tsplib_points(sections["NODE_COORD_SECTION"], "NODE_COORD_SECTION", src)
+        n = len(pts)
+    elif kind == "EXPLICIT":
+        fmt = header.get("EDGE_WEIGHT_FORMAT", "").upper()
+        if fmt not in _TSPLIB_FORMATS:
+            raise InputError("EDGE_WEIGHT_FORMAT", f"is {fmt or None!r}; expected one of "
+                                                   f"{list(_TSPLIB_FORMATS)} with EXPLICIT", src)
+        if dim is None:
+            raise InputError("DIMENSION", "is missing; EXPLICIT weights need it", src)
+        if "EDGE_WEIGHT_SECTION" not in sections:
+            raise InputError("EDGE_WEIGHT_SECTION", "is missing", src)
+        matrix = _tsplib_matrix([w for row in sections["EDGE_WEIGHT_SECTION"] for w in row],
+                                fmt, dim, src)
+        n = dim
+        for section in ("NODE_COORD_SECTION", "DISPLAY_DATA_SECTION"):
+            if section in sections:  # coordinates for plots only
+                pts = _tsplib_points(sections[section], section, src)
+                break
+        if robots is not None:
+            raise InputError("robots", "cannot be placed in an EXPLICIT matrix; the robots start "
+                                       "at the depot or the first node", src)
+    else:
+        # MAN_2D, EUC_3D, XRAY1, SPECIAL...: each prices a leg its own way, not implemented
+        raise InputError("EDGE_WEIGHT_TYPE", f"is {kind!r}; expected one of "
+                                             f"{[*_TSPLIB_METRICS, 'EXPLICIT']}", src)
+    if dim is not None and dim != n:
+        raise InputError("DIMENSION", f"is {dim} but NODE_COORD_SECTION has {n} nodes", src)
+    if pts is not None and len(pts) != n:
+        raise InputError("DISPLAY_DATA_SECTION", f"has {len(pts)} nodes; expected {n}", src)
+    depot = 0
+    if sections.get("DEPOT_SECTION"):
+        try:
+            depot = int(sections["DEPOT_SECTION"][0][0]) - 1
+        except ValueError:
+            raise InputError("DEPOT_SECTION", "is not a node number", src) from None
+        if not 0 <= depot < n:
+            raise InputError("DEPOT_SECTION", f"is node {depot + 1}; expected 1..{n}", src)
+    name = header.get("NAME", "").strip() or Path(src).stem
+    robots_arr: Any
+    tasks_arr: Any
     try:
         if robots is None:
-            if len(pts) == 0:
+            if n == 0:
                 raise InputError("NODE_COORD_SECTION", "is empty")
-            robots_arr = np.repeat(pts[:1], n_robots, axis=0)
-            pts = pts[1:]
+            others = [k for k in range(n) if k != depot]
+            order = [depot] * n_robots + others
+            costs: Any = _TSPLIB_METRICS.get(kind)
+            if matrix is not None:
+                costs = matrix[np.ix_(order, order)]
+            if pts is None:
+                return Instance(n_robots, n - 1, max_tasks_per_robot=max_tasks_per_robot,
+                                return_to_start=return_to_start, name=name, travel_costs=costs)
+            robots_arr, tasks_arr = pts[[depot] * n_robots], pts[others]
         else:
-            robots_arr = np.asarray(robots, dtype=np.float64)
-        return Instance(robots_arr, pts, max_tasks_per_robot=max_tasks_per_robot,
-                        return_to_start=return_to_start, name=str(raw.get("name", Path(src).stem)))
+            robots_arr, tasks_arr, costs = robots, pts, _TSPLIB_METRICS[kind]
+        return Instance(robots_arr, tasks_arr, max_tasks_per_robot=max_tasks_per_robot,
+                        return_to_start=return_to_start, name=name, travel_costs=costs)
     except InputError as e:
         raise e.with_source(src) from None
