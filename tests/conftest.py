@@ -2,9 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import pytest
 
 from mrta_opt import Instance, paper_case, uniform
+from mrta_opt.methods import registry
+
+
+@pytest.fixture(autouse=True)
+def _methods_registered_by_a_test_are_removed_after_it() -> Iterator[None]:
+    """A method a test registers lives for that test only, so no test sees another's."""
+    before = set(registry._REGISTERED)
+    yield
+    for name in set(registry._REGISTERED) - before:
+        registry.unregister(name)
 
 
 @pytest.fixture(scope="session")
