@@ -10,6 +10,7 @@ the best solution found so far, checked, when there is one).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import textwrap
@@ -121,6 +122,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--n-jobs", type=int, default=1, help="parallel workers (-1: all cores)")
     s.add_argument("--warm-start", default=None, help="a solution file to start from")
     s.add_argument("--write-model", default=None, help="MILP methods: export the model (.mps/.lp)")
+    s.add_argument("--dask", default=None, metavar="ADDRESS",
+                   help="run the per-cluster GAs on a dask.distributed scheduler "
+                        "(tcp://host:8786), or 'local' for a LocalCluster of --n-jobs processes")
     s.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                    help="a method-specific option (VALUE parsed as JSON when it can be)")
     s.add_argument("-o", "--output", required=True)
@@ -207,6 +211,42 @@ def _same_path(a: str, b: str) -> bool:
     return os.path.realpath(a) == os.path.realpath(b)
 
 
+def _use_dask(stack: contextlib.ExitStack, address: str, method: str, n_jobs: int,
+              options: dict[str, Any]) -> None:
+    """Give ``method`` a dask.distributed Client as its executor (closed with ``stack``).
+
+    A method takes one if its options have ``executor`` (clustered-ga) or ``ga_options`` (the
+    clustered-ga start of clustered-ls); the routes are the same as without Dask.
+    """
+    import dataclasses
+
+    from mrta_opt.core.workers import n_workers
+    from mrta_opt.methods.registry import get_spec
+
+    names = {f.name for f in dataclasses.fields(get_spec(method).options)}
+    if not names & {"executor", "ga_options"}:
+        raise InputError("dask", f"is given, but method {method!r} has no per-cluster work to "
+                                 "send to Dask; methods that do: clustered-ga, clustered-ls")
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise InputError("dask", "needs dask.distributed: pip install 'mrta_opt[dask]'") from None
+    try:
+        if address == "local":
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=n_workers(n_jobs), threads_per_worker=1, processes=True,
+                dashboard_address=None))
+            client = stack.enter_context(Client(cluster))
+        else:
+            client = stack.enter_context(Client(address, timeout="10s"))
+    except (OSError, TimeoutError, ValueError) as e:
+        raise InputError("dask", f"is {address!r}; no scheduler answered there ({e})") from None
+    if "executor" in names:
+        options["executor"] = client
+    else:
+        options["ga_options"] = {**(options.get("ga_options") or {}), "executor": client}
+
+
 def _solve(a: argparse.Namespace) -> int:
     from mrta_opt.core import interrupt
     from mrta_opt.core.io import check_output_path, read_instance, read_solution, write_solution
@@ -225,7 +265,9 @@ def _solve(a: argparse.Namespace) -> int:
         options["write_model"] = a.write_model
     # the methods clamp both (mrta_opt.core.workers); the command line says so
     _note_clamped({"--n-jobs": a.n_jobs, "threads": options.get("threads")})
-    with interrupt.handling():
+    with contextlib.ExitStack() as stack, interrupt.handling():
+        if a.dask is not None:
+            _use_dask(stack, a.dask, a.method, a.n_jobs, options)
         result = solve(inst, a.method, seed=a.seed, time_limit=a.time_limit, n_jobs=a.n_jobs,
                        warm_start=warm, **options)
         stopped = interrupt.requested()

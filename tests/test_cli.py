@@ -364,3 +364,31 @@ def test_assignment_writes_its_model_file(tmp_path: Path, inst_file: Path) -> No
                  "-o", str(sol)]) == 0
     assert model.stat().st_size > 0
     assert json.loads(sol.read_text())["info"]["model_file"] == str(model)
+
+
+def test_dask_local_gives_the_same_routes_as_one_process(tmp_path) -> None:
+    """``solve --dask local``: the GA stage runs on a LocalCluster of processes, same routes."""
+    pytest.importorskip("dask.distributed")
+    from mrta_opt.cli import main as cli
+
+    inst = tmp_path / "i.json"
+    assert cli(["generate", "--tasks", "60", "--robots", "5", "--seed", "1", "-o", str(inst)]) == 0
+    for method in ("clustered-ga", "clustered-ls"):
+        one, dask = tmp_path / f"{method}-1.json", tmp_path / f"{method}-d.json"
+        assert cli(["solve", str(inst), "--method", method, "--seed", "3", "-o", str(one)]) == 0
+        assert cli(["solve", str(inst), "--method", method, "--seed", "3", "--dask", "local",
+                    "--n-jobs", "2", "-o", str(dask)]) == 0
+        assert json.loads(one.read_text())["routes"] == json.loads(dask.read_text())["routes"]
+
+
+def test_dask_for_a_method_without_per_cluster_work_is_refused(tmp_path, capsys) -> None:
+    from mrta_opt.cli import main as cli
+
+    inst = tmp_path / "i.json"
+    cli(["generate", "--tasks", "6", "--robots", "2", "-o", str(inst)])
+    out = tmp_path / "o.json"
+    assert cli(["solve", str(inst), "--method", "nearest", "--dask", "local",
+                "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("error: dask: ") and "clustered-ga" in err[-1]
+    assert not out.exists()
