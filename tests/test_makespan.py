@@ -80,3 +80,53 @@ def test_evaluate_command_shows_objective_and_length(tmp_path: Path, capsys) -> 
     out = json.loads(capsys.readouterr().out)
     assert out["cost"] == 7.0 and out["length"] == 12.0 and out["objective"] == "makespan"
     assert math.isclose(out["makespan"], 7.0)
+
+
+def _tiny(seed: int, closed: bool, objective: str) -> Instance:
+    return uniform(6, 3, seed, return_to_start=closed, objective=objective,
+                   makespan_weight=0.5 if objective == "sum+makespan" else 1.0,
+                   max_tasks_per_robot=2 if seed % 2 else None)
+
+
+@pytest.mark.parametrize("formulation", ["partition", "three-index"])
+@pytest.mark.parametrize("closed", [False, True])
+@pytest.mark.parametrize("objective", ["makespan", "sum+makespan"])
+def test_milp_matches_the_brute_force_optimum(formulation: str, closed: bool, objective: str,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """milp proves the min-max (and sum+makespan) optimum of tiny instances, open and closed,
+    with and without a cap, in both of its models; its bound is at most the optimum."""
+    from _brute import objective_optimum
+
+    from mrta_opt import solve
+    from mrta_opt.blocks.exact import makespan
+
+    if formulation == "three-index":
+        monkeypatch.setattr(makespan, "_ENUMERATE_TASKS", 0)
+    for seed in range(3):
+        inst = _tiny(seed, closed, objective)
+        best = objective_optimum(inst)
+        r = solve(inst, "milp")
+        assert r.status.value == "optimal", (seed, r.info)
+        assert r.cost == pytest.approx(best, rel=1e-9)
+        assert r.lower_bound is not None and r.lower_bound <= best * (1 + 1e-9)
+        assert r.info["formulation"].startswith("set" if formulation == "partition" else "three")
+        assert r.length == pytest.approx(evaluate(inst, r.solution).length)
+
+
+def test_milp_on_eight_tasks_is_the_enumerated_optimum() -> None:
+    """8 tasks, 2 robots, closed, capped: milp's proven makespan equals the brute force's."""
+    from _brute import objective_optimum
+
+    from mrta_opt import solve
+
+    inst = uniform(8, 2, 4, objective="makespan", return_to_start=True, max_tasks_per_robot=5)
+    r = solve(inst, "milp")
+    assert r.status.value == "optimal" and r.cost == pytest.approx(objective_optimum(inst))
+
+
+def test_milp_refuses_sum_only_options_under_makespan() -> None:
+    from mrta_opt import solve
+
+    with pytest.raises(InputError) as e:
+        solve(_tiny(0, False, "makespan"), "milp", engine="scip")
+    assert e.value.field == "engine"

@@ -1,8 +1,11 @@
 """Method ``milp``: the routing optimum (min total length) with a proven lower bound, by
-branch-and-cut (:mod:`mrta_opt.blocks.exact.routing`, SCIP or HiGHS)."""
+branch-and-cut (:mod:`mrta_opt.blocks.exact.routing`, SCIP or HiGHS); under ``objective:
+makespan`` or ``sum+makespan``, the min-max optimum with its bound
+(:mod:`mrta_opt.blocks.exact.makespan`, HiGHS)."""
 
 from __future__ import annotations
 
+from mrta_opt.blocks.exact.makespan import run_makespan_milp
 from mrta_opt.blocks.exact.options import MilpOptions
 from mrta_opt.blocks.exact.routing import run_milp
 from mrta_opt.core.budget import Budget
@@ -17,10 +20,15 @@ __all__ = ["SPEC", "MilpOptions"]
 def run(instance: Instance, budget: Budget, options: MilpOptions,
         warm_start: Solution | None) -> Result:
     """Branch and cut within the budget; ``budget.n_jobs`` is the default for ``threads``."""
+    if instance.objective != "sum":
+        return run_makespan_milp(instance, options, seed=budget.seed,
+                                 time_limit=budget.time_limit, n_jobs=budget.n_jobs,
+                                 warm_start=warm_start)
     return run_milp(instance, options, seed=budget.seed, time_limit=budget.time_limit,
                     n_jobs=budget.n_jobs, warm_start=warm_start)
 
 
 SPEC: MethodSpec = MethodSpec(
     "milp", run, options=MilpOptions, reproducible=False,
-    summary="the routing optimum by branch-and-cut, with a proven bound (SCIP or HiGHS)")
+    summary="the routing optimum by branch-and-cut, with a proven bound (SCIP or HiGHS); "
+            "the min-max optimum under objective makespan")
