@@ -85,7 +85,13 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def speedup_table(df: pd.DataFrame) -> pd.DataFrame:
-    """The paper's speedup experiment: the non-clustering GA run to the clustered GA's cost."""
+    """The paper's speedup experiment: the non-clustering GA run to the clustered GA's cost.
+
+    ``mean_speedup`` and ``max_speedup`` are over the runs that reached the target only (a
+    measured ratio); the capped runs (``capped``: the GA stopped by its time cap above the
+    target) are apart, ``capped_speedup_at_least`` being the smallest of their ratios, a lower
+    bound on each of them.
+    """
     where = place_column(df)
     cg = df[df["method"] == "clustered-ga"].set_index([where, "seed"])
     ga = df[df["method"] == "ga"].set_index([where, "seed"])
@@ -95,7 +101,10 @@ def speedup_table(df: pd.DataFrame) -> pd.DataFrame:
                                          rsuffix="_ga", how="inner")
     reached = ga["target_reached"] if "target_reached" in ga else pd.Series(np.nan, ga.index)
     j["reached"] = reached.reindex(j.index)
-    j["speedup"] = _num(j["runtime_s_ga"]) / _num(j["runtime_s_clustered"])
+    ratio = _num(j["runtime_s_ga"]) / _num(j["runtime_s_clustered"])
+    hit = j["reached"].astype("boolean").fillna(False).astype(bool)
+    j["speedup"] = ratio.where(hit)  # a measured speedup: the GA reached the clustered cost
+    j["capped_speedup"] = ratio.where(~hit)  # a lower bound: the GA was stopped above it
     t = j.reset_index().groupby(where).agg(
         seeds=("seed", "nunique"),
         clustered_time_s=("runtime_s_clustered", "mean"),
@@ -103,8 +112,11 @@ def speedup_table(df: pd.DataFrame) -> pd.DataFrame:
         clustered_cost=("cost_clustered", "mean"),
         ga_cost=("cost_ga", "mean"),
         reached_share=("reached", lambda s: float(np.mean(np.asarray(s, dtype=float)))),
+        reached=("speedup", "count"),
         mean_speedup=("speedup", "mean"),
         max_speedup=("speedup", "max"),
+        capped=("capped_speedup", "count"),
+        capped_speedup_at_least=("capped_speedup", "min"),
     )
     return t.reset_index()
 
@@ -192,18 +204,23 @@ def claims_table(df: pd.DataFrame) -> pd.DataFrame:
         })
     sp = speedup_table(df)
     if not sp.empty:
+        # the verdict rests on the runs that reached the target; capped runs are lower bounds
         best = float(sp["max_speedup"].max())
         reach = float(sp["reached_share"].mean())
+        n_hit, n_cap = int(sp["reached"].sum()), int(sp["capped"].sum())
+        floor = float(sp["capped_speedup_at_least"].min())
         paper_best = max(g / a for g, a in zip(PAPER["ga_time_s"], PAPER["algorithm_time_s"],
                                                strict=True))
         rows.append({
             "claim": "Clustering saves runtime, up to a factor of 50",
             "paper": f"GA time / clustered GA time up to {paper_best:.1f}x (Tables 2-3); "
                      "up to 57x for MMP (Table 4)",
-            "ours": f"up to {best:.1f}x (GA time to the clustered cost, capped; the GA reached "
-                    f"the target in {100 * reach:.0f}% of runs, a capped run gives a lower "
-                    "bound on the speedup)",
-            "verdict": _speedup_verdict(best, reach),
+            "ours": (f"up to {best:.1f}x over the {n_hit} runs in which the GA reached the "
+                     "clustered cost" if n_hit else "no run of the GA reached the clustered "
+                     "cost") + (f"; {n_cap} capped runs apart, each at least {floor:.1f}x (a "
+                                "lower bound)" if n_cap else "")
+                    + f" (reached in {100 * reach:.0f}% of runs)",
+            "verdict": _speedup_verdict(best, n_hit),
         })
     ok = df[~df["status"].isin(FAILED)]
     where = place_column(df)
@@ -243,12 +260,13 @@ def claims_table(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _speedup_verdict(best: float, reach: float) -> str:
+def _speedup_verdict(best: float, n_reached: int) -> str:
+    """From the runs that reached the target only: a capped run measures the cap, not the GA."""
+    if n_reached == 0:
+        return ("not measured: the non-clustering GA reached the clustered cost in no run "
+                "within the cap")
     if best >= 10:
-        return "holds (10x or more)"
-    if reach < 1 and best > 1:
-        return (f"holds: in {100 * (1 - reach):.0f}% of runs the non-clustering GA did not reach "
-                f"the clustered cost within the cap at all (speedup at least {best:.1f}x)")
+        return "holds (10x or more, over the runs that reached the target)"
     return "holds, smaller" if best > 1 else "does not hold"
 
 
