@@ -113,3 +113,38 @@ def test_same_rng_same_children():
     a = op.pmx(p1, p2, np.random.default_rng(9))
     b = op.pmx(p1, p2, np.random.default_rng(9))
     assert np.array_equal(a, b)
+
+
+def _pmx_by_exchange(p1: np.ndarray, p2: np.ndarray, a: int, b: int) -> np.ndarray:
+    """Goldberg and Lingle's own wording: start from ``p2`` and, position by position in the
+    segment, exchange the gene there with the one holding ``p1``'s value."""
+    c = list(p2)
+    for i in range(a, b):
+        j = c.index(p1[i])
+        c[i], c[j] = c[j], c[i]
+    return np.array(c, dtype=np.int64)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5])
+def test_pmx_cut_is_the_position_by_position_exchange(n):
+    """pmx_cut's mapping form gives the child of the paper's "position-by-position exchange"
+    PMX, for every pair of parents (against a fixed first) and every segment of up to 5 genes."""
+    import itertools
+
+    p1 = np.arange(n, dtype=np.int64)[::-1].copy()
+    for perm in itertools.permutations(range(n)):
+        p2 = np.array(perm, dtype=np.int64)
+        for a in range(n + 1):
+            for b in range(a + 1, n + 1):
+                assert np.array_equal(op.pmx_cut(p1, p2, a, b), _pmx_by_exchange(p1, p2, a, b))
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(st.integers(2, 14), st.integers(0, 2**31), st.integers(0, 2**31))
+def test_pmx_cut_is_the_exchange_form_on_random_parents(n, s1, s2):
+    """The same on random parents and segments of up to 14 genes."""
+    rng = np.random.default_rng(s1)
+    p1, p2 = rng.permutation(n).astype(np.int64), np.random.default_rng(s2).permutation(n)
+    a, b = sorted(int(x) for x in rng.choice(n + 1, 2, replace=False))
+    assert np.array_equal(op.pmx_cut(p1, p2.astype(np.int64), a, b),
+                          _pmx_by_exchange(p1, p2, a, b))

@@ -6,6 +6,20 @@ tournament, makes children by PMX, mutants by swap / reversion / insertion (Fig.
 best ``population`` of parents, children and mutants together (elitist ``(mu + lambda)``
 replacement, so the best cost never gets worse). One generation is one compiled call; the stopping
 criteria (:mod:`.termination`) are checked between generations.
+
+Against the paper (section 3.3), where it leaves room:
+
+* "Two chromosomes from the population are chosen with the selection method as the input for
+  crossover": two tournaments per pair; PMX makes both children of the pair (each parent donates
+  the segment once), and both join the offspring. The paper does not say how many children.
+* Mutation: each mutant comes from one tournament-selected parent and joins the offspring
+  beside the children (crossover children are not mutated again). The paper does not say.
+* "Replacement": the paper names it without saying which. Ours is truncation over parents and
+  offspring together, the best ``population`` kept, with one difference: one individual per
+  distinct cost first, copies only filling seats left (:func:`_survivors`), because copies of
+  one tour otherwise fill the population within a few generations and stall it.
+* Population size, crossover and mutation rates, tournament size: not given; the defaults of
+  :class:`GAParams` are ours (the termination rule was calibrated with them).
 """
 
 from __future__ import annotations

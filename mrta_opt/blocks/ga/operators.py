@@ -8,6 +8,24 @@ modify their inputs; they return new arrays.
 
 Chromosomes are ``int64`` arrays holding a permutation of ``0..m-1`` (task numbers local to the
 chromosome).
+
+Against the paper (section 3.3), operator by operator:
+
+* Tournament selection: as written; the paper gives no tournament size (ours a parameter,
+  contestants drawn with replacement).
+* PMX: "two non-equal points between the zero and length of the chromosome" are the cut points
+  ``0 <= a < b <= m`` of :func:`pmx`; "a sub-string between the two random points of the parent
+  chromosome is donated to the offspring at the same position, and then it affects cross by
+  position-by-position exchange operations" is Goldberg and Lingle's exchange form, which
+  :func:`pmx_cut` computes by following the mapping instead (the same child for every pair of
+  parents and segment: tests/test_ga_operators.py checks both forms agree).
+* Swap ("exchanges the value of two random points"): as written, two distinct positions.
+* Reversion ("reverses a swath"): as written; a swath of at least two genes, so the mutant
+  differs from its parent.
+* Insertion ("transmits the value of a random point to another point"): the gene is taken out
+  and put back at another position, the genes between shifting by one (Fig. 1c).
+* Which of the three a mutant gets: the paper does not say; ours draws one per mutant with the
+  weights of ``GAParams.mutation_weights`` (default equal).
 """
 
 from __future__ import annotations
