@@ -23,6 +23,11 @@ The clauses (:data:`CLAUSES`), each read from the method's
 ``edge_cases``
     zero tasks, one robot, closed routes (``return_to_start``), and duplicate points (several
     tasks on one spot, a task on a robot's start) all give checked feasible results;
+``objective``
+    under ``objective: makespan`` and ``sum+makespan`` the method either refuses with an
+    :class:`~mrta_opt.core.errors.InputError` naming ``objective`` or gives a checked feasible
+    result whose cost is that objective's value (with the total length and makespan beside
+    it), never below the bound of a proven ``milp`` optimum of it;
 ``optimum``
     on a tiny instance no cost is below the bound of a proven ``milp`` optimum, and no claimed
     lower bound is above that optimum's cost.
@@ -233,6 +238,45 @@ def optimum(run: _Run) -> str:
     return PASSED
 
 
+def objective(run: _Run) -> str:
+    """Under each makespan objective: refuse naming ``objective``, or a checked result whose
+    cost is the objective's value, not below a proven optimum's bound."""
+    refused: list[str] = []
+    for name, weight in (("makespan", 1.0), ("sum+makespan", 0.5)):
+        inst = run.instance(7, 2, 5, cap=4).with_(objective=name, makespan_weight=weight)
+        try:
+            res = solve(inst, run.name, seed=0, time_limit=run.time_limit)
+        except InputError as e:
+            if e.field != "objective":
+                raise run.fail("objective", inst, f"refused naming {e.field!r}, not "
+                                                  f"objective: {e}") from e
+            if name in run.spec.objectives:
+                raise run.fail("objective", inst, f"refused {name!r}, which its spec lists "
+                                                  f"as optimised: {e}") from e
+            refused.append(name)
+            continue
+        except Exception as e:
+            raise run.fail("objective", inst, f"solve raised {type(e).__name__}: {e}") from e
+        _check_feasible(run, "objective", inst, res)
+        if res.length is None or res.makespan is None or res.cost is None:
+            raise run.fail("objective", inst, f"length {res.length}, makespan {res.makespan}: "
+                                              "expected both reported")
+        want = inst.objective_value(res.length, res.makespan)
+        if not np.isclose(res.cost, want, rtol=1e-9, atol=1e-12):
+            raise run.fail("objective", inst, f"cost {res.cost} is not the {name} value {want}")
+        if "milp" in available_methods() and run.name != "milp":
+            exact = solve(inst, "milp", time_limit=30.0)
+            if exact.status is Status.OPTIMAL and exact.lower_bound is not None:
+                tol = 1e-9 * max(1.0, abs(exact.lower_bound)) + 1e-9 * inst.extent
+                if res.cost < exact.lower_bound - tol:
+                    raise run.fail("objective", inst, f"cost {res.cost} is below the proven "
+                                                      f"{name} optimum's bound "
+                                                      f"{exact.lower_bound}")
+    if refused:
+        return f"not applicable: refuses objective {refused} (InputError naming objective)"
+    return PASSED
+
+
 #: The contract's clauses, in the order :func:`check_method` runs them.
 CLAUSES: dict[str, Callable[[_Run], str]] = {
     "feasible": feasible,
@@ -241,6 +285,7 @@ CLAUSES: dict[str, Callable[[_Run], str]] = {
     "warm_start": warm_start,
     "edge_cases": edge_cases,
     "optimum": optimum,
+    "objective": objective,
 }
 
 

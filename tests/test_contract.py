@@ -11,7 +11,7 @@ import pytest
 
 from mrta_opt import InputError, Instance, Result, Solution, Status, available_methods
 from mrta_opt.core.options import NoOptions
-from mrta_opt.methods.registry import register, unregister
+from mrta_opt.methods.registry import get_spec, register, unregister
 from mrta_opt.methods.spec import MethodSpec, function_method
 from mrta_opt.testing import CLAUSES, PASSED, check_method
 
@@ -63,6 +63,19 @@ def test_no_cost_below_a_proven_optimum(method: str) -> None:
     _holds(method, "optimum")
 
 
+@pytest.mark.parametrize("method", _methods("objective"))
+def test_each_objective_is_optimised_with_its_cost_or_refused_naming_objective(method: str
+                                                                               ) -> None:
+    """Under makespan and sum+makespan: a checked result whose cost is the objective's value,
+    or an InputError naming objective (issue 16)."""
+    outcome = check_method(method, clauses=["objective"], time_limit=0.3)
+    spec = get_spec(method)
+    if outcome["objective"] != PASSED:
+        # only a method whose spec does not list the objectives may refuse them
+        assert spec.objectives == ("sum",), outcome
+        pytest.skip(outcome["objective"])
+
+
 # --- a user's method -------------------------------------------------------------------------
 
 
@@ -86,14 +99,17 @@ def test_a_registered_user_method_passes_the_contract() -> None:
         outcome = check_method("greedy-contract-test")
     finally:
         unregister("greedy-contract-test")
-    assert outcome == dict.fromkeys(CLAUSES, PASSED)
+    # a user's method optimises the total length unless its spec lists more objectives
+    assert outcome["objective"].startswith("not applicable: refuses objective")
+    assert outcome == {**dict.fromkeys(CLAUSES, PASSED), "objective": outcome["objective"]}
 
 
 def test_a_method_spec_is_checked_and_left_unregistered() -> None:
     """check_method(spec) registers the spec for the check only."""
     spec = function_method("greedy-spec-test", greedy, options=NoOptions,
                            summary="a user's greedy")
-    assert set(check_method(spec).values()) == {PASSED}
+    outcome = check_method(spec)
+    assert {v for k, v in outcome.items() if k != "objective"} == {PASSED}
     assert "greedy-spec-test" not in available_methods()
 
 

@@ -130,3 +130,44 @@ def test_milp_refuses_sum_only_options_under_makespan() -> None:
     with pytest.raises(InputError) as e:
         solve(_tiny(0, False, "makespan"), "milp", engine="scip")
     assert e.value.field == "engine"
+
+
+@pytest.mark.parametrize("method", ["assignment", "ga", "clustered-ga", "mmp", "clustered-mmp"])
+def test_methods_for_the_sum_alone_refuse_a_makespan_instance(method: str) -> None:
+    """A method that optimises the total length only refuses, naming objective and the methods
+    that do optimise it."""
+    from mrta_opt import solve
+
+    with pytest.raises(InputError) as e:
+        solve(_tiny(0, False, "makespan"), method)
+    assert e.value.field == "objective" and "milp" in str(e.value)
+
+
+def test_solve_command_refusal_exits_2(tmp_path: Path, capsys) -> None:
+    inst = tmp_path / "i.json"
+    inst.write_text(json.dumps(instance_to_dict(_inst("makespan"))))
+    out = tmp_path / "s.json"
+    assert main(["solve", str(inst), "--method", "ga", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "objective" in err[0] and not out.exists()
+
+
+def test_a_spec_with_an_unknown_objective_is_refused() -> None:
+    from mrta_opt.methods.spec import MethodSpec
+
+    with pytest.raises(InputError):
+        MethodSpec("x", lambda *a: None, objectives=("longest",))  # type: ignore[arg-type,return-value]
+
+
+@pytest.mark.parametrize("method", ["nearest", "clustered-ls", "ortools"])
+def test_heuristics_under_makespan_beat_their_sum_runs_on_the_makespan(method: str) -> None:
+    """On Table 1 case 2 (50 tasks, 8 robots) the makespan objective gives a shorter longest
+    route than the same method under the sum objective."""
+    from mrta_opt import solve
+    from mrta_opt.core.generate import paper_case
+
+    limit = 2.0 if method == "ortools" else None
+    by = {o: solve(paper_case(2, 0, objective=o), method, time_limit=limit)
+          for o in ("sum", "makespan")}
+    assert by["makespan"].makespan < by["sum"].makespan
+    assert by["makespan"].cost == by["makespan"].makespan

@@ -6,6 +6,14 @@ method takes its route set (or the caller's warm start, when that is cheaper) an
 whole set at once with :func:`mrta_opt.blocks.localsearch.improve_routes`: granular inter- and
 intra-route moves under the cap ``L_t``, then seeded ruin-and-recreate rounds. The default stop
 is a round budget, so the same seed gives the same routes; ``time_limit`` only caps it.
+
+Under ``objective: makespan`` or ``sum+makespan`` the moves are priced on the longest route:
+the min-sum result above (run on the instance with ``objective: sum``) and the balancing greedy
+(:func:`~mrta_opt.blocks.minmax.balanced_greedy`), and the warm start when given, are each
+improved by :func:`~mrta_opt.blocks.minmax.improve_minmax` (2-opt, relocate and swap accepted
+lexicographically: the objective first, then the total length, so moves on the other routes
+still count), and the best by the objective is returned. Deterministic for a seed, like the
+min-sum search.
 """
 
 from __future__ import annotations
@@ -18,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from mrta_opt.blocks.localsearch import MOVES, LSParams, improve_routes
+from mrta_opt.blocks.minmax import balanced_greedy, improve_minmax
 from mrta_opt.core.budget import Budget
 from mrta_opt.core.errors import CheckFailedError, InputError
 from mrta_opt.core.instance import Instance
@@ -28,7 +37,7 @@ from mrta_opt.core.status import Status
 from mrta_opt.core.validate import Choice, Interval, OrNone, Whole
 from mrta_opt.methods.clustered_ga import SPEC as CLUSTERED_GA
 from mrta_opt.methods.clustered_ga import ClusteredGAOptions
-from mrta_opt.methods.spec import MethodSpec
+from mrta_opt.methods.spec import ALL_OBJECTIVES, MethodSpec
 
 __all__ = ["SPEC", "START_METHODS", "ClusteredLSOptions", "solve_clustered_ls"]
 
@@ -182,6 +191,57 @@ def solve_clustered_ls(
 def _run(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
          warm_start: Solution | None) -> Result:
     """``SPEC.run``: :func:`solve_clustered_ls` with a checked budget and options."""
+    if instance.objective != "sum":
+        return _run_minmax(instance, budget, opts, warm_start)
+    return _run_sum(instance, budget, opts, warm_start)
+
+
+def _run_minmax(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
+                warm_start: Solution | None) -> Result:
+    """The makespan objectives: the min-sum search's routes, the balancing greedy's and the
+    warm start, each improved by the min-max descent; the best by the objective."""
+    t0 = time.perf_counter()
+    limit = budget.time_limit
+    deadline = None if limit is None else t0 + limit
+    # the min-sum search gets half of a time limit, the min-max descents the rest
+    sum_budget = replace(budget, time_limit=None if limit is None else 0.5 * limit)
+    base = _run_sum(instance.with_(objective="sum", makespan_weight=1.0), sum_budget, opts,
+                    None)
+    assert base.solution is not None
+    starts: list[tuple[str, list[list[int]]]] = [
+        ("clustered_ls_sum", [list(r) for r in base.solution.routes]),
+        ("balanced_greedy", balanced_greedy(instance))]
+    if warm_start is not None:
+        starts.append(("warm_start", [list(r) for r in warm_start.routes]))
+    info: dict[str, Any] = {"objective": instance.objective}
+    best: tuple[float, str, list[list[int]]] | None = None
+    t1 = time.perf_counter()
+    for name, routes in starts:
+        info[f"{name}_cost"] = evaluate(instance, routes).cost
+        improved = improve_minmax(instance, routes, deadline=deadline)
+        ev = evaluate(instance, improved)
+        if not ev.feasible:
+            raise CheckFailedError(f"clustered-ls: the min-max search broke the routes: "
+                                   f"{ev.reason}")
+        if ev.cost > info[f"{name}_cost"]:
+            improved, cost = routes, info[f"{name}_cost"]  # rounding: keep the start then
+        else:
+            cost = ev.cost
+        info[f"{name}_minmax_cost"] = cost
+        if best is None or cost < best[0]:
+            best = (cost, name, improved)
+    assert best is not None
+    info.update(final_cost=best[0], started_from=best[1])
+    stage_times = {f"sum/{k}": v for k, v in base.stage_times.items()}
+    stage_times["minmax_search"] = time.perf_counter() - t1
+    return Result("clustered-ls", Status.FEASIBLE, Solution(best[2]),
+                  runtime_s=time.perf_counter() - t0, seed=budget.seed, stage_times=stage_times,
+                  history=base.history, info=info)
+
+
+def _run_sum(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
+             warm_start: Solution | None) -> Result:
+    """The min-sum search (the paper's objective), as it always was."""
     t0 = time.perf_counter()
     seed, time_limit, n_jobs = budget.seed, budget.time_limit, budget.n_jobs
     start, params = opts.start, opts.ls_params()
@@ -231,5 +291,6 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
 # no default time limit: a round budget ends the search, so a seed fixes the routes
 SPEC: MethodSpec = MethodSpec(
     "clustered-ls", _run, options=ClusteredLSOptions, takes_warm_start=True,
-    default_time_limit=None, reproducible=True, summary="clustered-ga, then local search and "
-    "ruin-and-recreate over all routes together")
+    default_time_limit=None, reproducible=True, objectives=ALL_OBJECTIVES,
+    summary="clustered-ga, then local search and ruin-and-recreate over all routes together; "
+            "under a makespan objective, moves priced on the longest route")

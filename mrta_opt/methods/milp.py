@@ -12,7 +12,7 @@ from mrta_opt.core.budget import Budget
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
-from mrta_opt.methods.spec import MethodSpec
+from mrta_opt.methods.spec import ALL_OBJECTIVES, MethodSpec
 
 __all__ = ["SPEC", "MilpOptions"]
 
@@ -29,6 +29,6 @@ def run(instance: Instance, budget: Budget, options: MilpOptions,
 
 
 SPEC: MethodSpec = MethodSpec(
-    "milp", run, options=MilpOptions, reproducible=False,
+    "milp", run, options=MilpOptions, reproducible=False, objectives=ALL_OBJECTIVES,
     summary="the routing optimum by branch-and-cut, with a proven bound (SCIP or HiGHS); "
             "the min-max optimum under objective makespan")

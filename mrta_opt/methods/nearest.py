@@ -1,5 +1,8 @@
 """Method ``nearest``: the greedy nearest-neighbour construction, cap respected.
 
+Under ``objective: makespan`` or ``sum+makespan`` the greedy balances instead: the robot that
+would finish earliest takes the task (:func:`~mrta_opt.blocks.minmax.balanced_greedy`).
+
 Deterministic, so the seed is unused; it takes no options and no warm start, and needs no time
 limit (it is one pass).
 """
@@ -9,25 +12,28 @@ from __future__ import annotations
 import time
 
 from mrta_opt.blocks.constructive import nearest_routes
+from mrta_opt.blocks.minmax import balanced_greedy
 from mrta_opt.core.budget import Budget
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.options import NoOptions
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status
-from mrta_opt.methods.spec import MethodSpec
+from mrta_opt.methods.spec import ALL_OBJECTIVES, MethodSpec
 
 __all__ = ["SPEC"]
 
 
 def run(instance: Instance, budget: Budget, options: NoOptions,
         warm_start: Solution | None) -> Result:
-    """:func:`~mrta_opt.blocks.constructive.nearest_routes`, as a result."""
+    """:func:`~mrta_opt.blocks.constructive.nearest_routes` (or, under a makespan objective,
+    :func:`~mrta_opt.blocks.minmax.balanced_greedy`), as a result."""
     t0 = time.perf_counter()
-    routes = nearest_routes(instance)
+    routes = nearest_routes(instance) if instance.objective == "sum" else balanced_greedy(instance)
     return Result("nearest", Status.FEASIBLE, Solution(routes),
                   runtime_s=time.perf_counter() - t0, seed=budget.seed)
 
 
-SPEC = MethodSpec("nearest", run, takes_warm_start=False,
-                  summary="greedy nearest-neighbour routes (one pass, deterministic)")
+SPEC = MethodSpec("nearest", run, takes_warm_start=False, objectives=ALL_OBJECTIVES,
+                  summary="greedy nearest-neighbour routes (one pass, deterministic); under a "
+                          "makespan objective the robot finishing earliest takes the task")

@@ -67,6 +67,31 @@ def _scaled_matrix(instance: Instance) -> tuple[list[list[int]], list[int], list
     return scaled.astype(np.int64).tolist(), starts, ends
 
 
+#: Under ``objective: makespan``, the span's weight over the arc costs: the longest route
+#: dominates and the total breaks ties (OR-Tools' own min-max vehicle routing example uses 100).
+SPAN_WEIGHT = 100
+
+
+def _set_objective(instance: Instance, routing: Any, matrix: list[list[int]],
+                   transit: int) -> None:
+    """The arc costs (``sum``), or with the global span cost of a route-length dimension: the
+    longest route (every route's length starts at 0, so the span is the makespan)."""
+    if instance.objective == "sum":
+        routing.SetArcCostEvaluatorOfAllVehicles(transit)
+        return
+    if instance.objective == "makespan":
+        arcs, span = transit, SPAN_WEIGHT
+    else:
+        # sum+makespan, weight w: arcs x 100 and span x round(100 w), so w is kept to 1/100
+        # (the scale leaves int64 head room: _scale_for keeps a route set's total below 2^52)
+        arcs = routing.RegisterTransitMatrix([[100 * v for v in row] for row in matrix])
+        span = max(1, round(100 * instance.makespan_weight))
+    routing.SetArcCostEvaluatorOfAllVehicles(arcs)
+    longest = sum(max(row) for row in matrix)  # no route is longer than this
+    routing.AddDimension(transit, 0, longest, True, "length")
+    routing.GetDimensionOrDie("length").SetGlobalSpanCostCoefficient(span)
+
+
 def solve_ortools(
     instance: Instance,
     *,
@@ -103,7 +128,7 @@ def solve_ortools(
     manager = pywrapcp.RoutingIndexManager(len(matrix), n_a, starts, ends)
     routing = pywrapcp.RoutingModel(manager)
     transit = routing.RegisterTransitMatrix(matrix)
-    routing.SetArcCostEvaluatorOfAllVehicles(transit)
+    _set_objective(instance, routing, matrix, transit)
     if instance.max_tasks_per_robot is not None:
         ones = [1] * n_t + [0] * (len(matrix) - n_t)
         count = routing.RegisterUnaryTransitVector(ones)
@@ -175,4 +200,6 @@ class OrtoolsOptions(Options):
 
 SPEC: MethodSpec = function_method(
     "ortools", solve_ortools, options=OrtoolsOptions, default_time_limit=DEFAULT_TIME_LIMIT,
-    reproducible=False, summary="OR-Tools routing, guided local search (the industrial reference)")
+    reproducible=False, objectives=("sum", "makespan", "sum+makespan"),
+    summary="OR-Tools routing, guided local search (the industrial reference); under a "
+            "makespan objective, the global span cost")

@@ -250,6 +250,11 @@ def solve(
     budget = Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs)
     spec = get_spec(method)
     opts = spec.parse_options(options)
+    if instance.objective not in spec.objectives:
+        fit = [n for n in available_methods() if instance.objective in get_spec(n).objectives]
+        raise InputError("objective", f"is {instance.objective!r}, but method {method!r} "
+                                      f"optimises only {list(spec.objectives)}; methods for "
+                                      f"{instance.objective!r}: {fit}")
     if warm_start is not None and not spec.takes_warm_start:
         takes = [n for n in available_methods() if get_spec(n).takes_warm_start]
         raise InputError("warm_start", f"is given, but method {method!r} does not use one; "

@@ -25,11 +25,13 @@ from mrta_opt.core.options import NoOptions, Options
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 
-__all__ = ["SCENARIOS", "AnyOptions", "MethodSpec", "RunFn", "function_method"]
+__all__ = ["ALL_OBJECTIVES", "SCENARIOS", "AnyOptions", "MethodSpec", "RunFn", "function_method"]
 
 RunFn = Callable[[Instance, Budget, Any, Solution | None], Result]
 #: The instances a method is meant for: the routing problem, or the fire scenario (docs/MMP.md).
 SCENARIOS = ("routing", "fire")
+#: Every objective an instance may state (``Instance.objective``), for methods optimising each.
+ALL_OBJECTIVES = ("sum", "makespan", "sum+makespan")
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,11 @@ class MethodSpec:
         3-5), for the report.
     summary
         One line for ``--help``.
+    objectives
+        The instance objectives (``Instance.objective``) the method optimises; given an instance
+        with another, :func:`mrta_opt.solve` refuses it (an ``InputError`` naming
+        ``objective``) rather than optimise the wrong thing. The total length alone by default,
+        so a user's heuristic is never judged on an objective it ignores.
     """
 
     name: str
@@ -90,6 +97,7 @@ class MethodSpec:
     reproducible: bool = True
     model: str = "routing"
     summary: str = ""
+    objectives: tuple[str, ...] = ("sum",)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
@@ -100,6 +108,11 @@ class MethodSpec:
         if not (isinstance(self.options, type) and issubclass(self.options, Options)):
             raise InputError("method", f"{self.name}: options is {self.options!r:.60}; expected "
                                        "an Options dataclass")
+        bad = [o for o in self.objectives if o not in ALL_OBJECTIVES] if isinstance(
+            self.objectives, tuple) else [self.objectives]
+        if bad or not self.objectives:
+            raise InputError("method", f"{self.name}: objectives is {self.objectives!r:.60}; "
+                                       f"expected a non-empty tuple from {list(ALL_OBJECTIVES)}")
         if self.scenario not in SCENARIOS:
             raise InputError("method", f"{self.name}: scenario is {self.scenario!r}; expected "
                                        f"one of {list(SCENARIOS)}")
