@@ -182,20 +182,63 @@ def test_unknown_option_refused_naming_the_known_ones(case1):
     message = str(err.value)
     assert "'restart'" in message and "of ga" in message
     for name in ("params", "target", "stop", "max_iterations", "no_improvement",
-                 "ca_probability", "restart_after"):
+                 "ca_probability", "restart_after", "elite"):
         assert repr(name) in message
 
 
 def test_options_keep_their_defaults():
-    """ca_probability 0.2, no restarts, no target; params None means NC_PARAMS; the spec takes
-    a warm start and has no default time limit."""
-    from mrta_opt.methods.ga import NC_PARAMS, SPEC, GAOptions
+    """The calibrated defaults: ca_probability, elite and params as the packaged study file
+    says (read here as plain JSON), no restarts, no target; params None means NC_PARAMS; the
+    spec takes a warm start and has no default time limit."""
+    import json
 
+    from mrta_opt.methods.ga import DEFAULTS, DEFAULTS_FILE, NC_PARAMS, SPEC, GAOptions
+
+    data = json.loads(DEFAULTS_FILE.read_text(encoding="utf-8"))
+    assert data["command"].startswith("python benchmarks/bench_ga_calibration.py")
+    assert DEFAULTS.source == "mrta_opt/models/ga_nonclustered.json"
     opts = GAOptions()
-    assert (opts.ca_probability, opts.restart_after, opts.target, opts.params) == (
-        0.2, None, None, None)
+    assert (opts.ca_probability, opts.elite, opts.restart_after, opts.target, opts.params) == (
+        data["ca_probability"], data["elite"], None, None, None)
     assert SPEC.options is GAOptions and SPEC.takes_warm_start
     assert SPEC.default_time_limit is None and SPEC.reproducible
-    given = GAOptions.parse("ga", {"params": {"population": 60, "mutation_rate": 2.0,
-                                              "max_iterations": 10**9}})
+    given = GAOptions.parse("ga", {"params": {**data["params"], "max_iterations": 10**9,
+                                              "mutation_weights": tuple(
+                                                  data["params"]["mutation_weights"])}})
     assert given.params == NC_PARAMS
+
+
+def test_load_defaults_missing_or_bad_file(tmp_path):
+    """No file: the pre-study settings, named "fallback"; a broken file: InputError."""
+    from mrta_opt.methods.ga import load_defaults
+
+    d = load_defaults(tmp_path / "absent.json")
+    assert d.source == "fallback"
+    assert (d.params.population, d.params.mutation_rate, d.ca_probability, d.elite) == (
+        60, 2.0, 0.2, None)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"params": {"population": 1}, "ca_probability": 0.2}', encoding="utf-8")
+    with pytest.raises(InputError):
+        load_defaults(bad)
+
+
+def test_elite_of_the_whole_population_is_the_papers_replacement(case1):
+    """elite >= population lets every parent compete, as elite None does: the same routes; a
+    small elite changes the search, and the best cost still never rises."""
+    prm = {"population": 30, "crossover_rate": 0.8, "mutation_rate": 1.0}
+    base = solve(case1, "ga", seed=2, params=prm, elite=None, max_iterations=150)
+    full = solve(case1, "ga", seed=2, params=prm, elite=30, max_iterations=150)
+    assert full.solution.routes == base.solution.routes
+    small = solve(case1, "ga", seed=2, params=prm, elite=1, max_iterations=150)
+    assert small.solution.routes != base.solution.routes
+    best = [h[1] for h in small.history]
+    assert best == sorted(best, reverse=True)
+    assert small.cost == pytest.approx(best[-1])
+
+
+def test_elite_too_small_to_fill_the_population_refused(case1):
+    """The elite and the offspring must fill the population: else one line naming elite."""
+    with pytest.raises(InputError) as err:
+        solve(case1, "ga", params={"population": 40, "crossover_rate": 0.2,
+                                   "mutation_rate": 0.2}, elite=2)
+    assert err.value.field == "elite"

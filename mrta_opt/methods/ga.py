@@ -22,14 +22,46 @@ Selection (tournament), replacement (elitist, distinct costs first) and the stop
 the clustered GA's (:mod:`.clustered`, :mod:`.termination`); in addition the run can stop when
 the best cost reaches a target (the paper ran this GA until it matched the clustered GA's cost),
 with a time cap, and the result says whether the target was reached.
+
+Against the paper, line by line (section 4, which defers to section 3.3 for the operators):
+
+* "Two parts of the chromosome are being separated from each other to perform crossover and
+  mutation ... only on one part at each time with a constant probability": as written
+  (``ca_probability``; the paper gives no value). The part not acted on is the first parent's
+  (the paper does not say).
+* "GA operators, such as selection, crossover, mutation and replacement are exactly the same with
+  the previous section": on ``CT``, yes (PMX, swap / reversion / insertion, tournament, the same
+  replacement; see :mod:`mrta_opt.blocks.ga.operators` and :mod:`mrta_opt.blocks.ga.clustered`).
+  A mutation draws its two positions anywhere in ``CT``, across the robots' runs, as the paper's
+  operators do on one chromosome.
+* "a little change has been done to the crossover operator to keep the sum of elements
+  constant": the paper does not say which change. Ours is the one-point crossover with the
+  repair above; PMX itself does not apply to ``CA``, which is no permutation.
+* Mutation of ``CA``: taken literally, the section 3.3 operators permute the counts (swap,
+  reversion and insertion all keep the sum, which is why the paper changes only the crossover),
+  so no mutation could ever change how many tasks a robot has, only the crossover. We keep the
+  swap of two counts and replace reversion and insertion by moving one task from one robot to
+  another, so that mutation alone can reach every count vector.
+* Elitism: the paper's replacement keeps the best of parents and offspring together. The
+  ``elite`` option (beyond the paper's words, one of the settings it leaves open) lets only the
+  best ``elite`` parents compete with the offspring, a generational replacement that never loses
+  the best; ``None`` is the paper's.
+* Population size, tournament size, crossover and mutation rates, mutation weights,
+  ``ca_probability`` and ``elite``: the paper gives none. The defaults are the winner of the
+  calibration study ``benchmarks/bench_ga_calibration.py`` (issue 17), kept with the command that
+  chose them in ``mrta_opt/models/ga_nonclustered.json`` (:data:`DEFAULTS`). ``restart_after``
+  is beyond the paper and off by default.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numba
@@ -52,6 +84,7 @@ from mrta_opt.blocks.ga.termination import (
 )
 from mrta_opt.core import interrupt
 from mrta_opt.core.budget import Budget
+from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.options import Options, option
 from mrta_opt.core.result import Result
@@ -71,10 +104,69 @@ __all__ = ["SPEC",
     "total_cost",
 ]
 
-#: Defaults of this GA: more mutants than the clustered GA, since one population searches the
-#: whole instance (measured on Table 1 cases 1-2: the clustered defaults stall far above the
-#: clustered GA's cost); no iteration ceiling of its own, the criteria bound the run.
-NC_PARAMS = GAParams(population=60, mutation_rate=2.0, max_iterations=10**9)
+#: Where ``benchmarks/bench_ga_calibration.py --write`` keeps the calibrated defaults of this GA
+#: (package data, read through importlib.resources like the fitted termination rule).
+DEFAULTS_FILE = Path(str(resources.files("mrta_opt") / "models" / "ga_nonclustered.json"))
+
+#: Used only when no calibration file exists: the settings before the calibration study.
+_FALLBACK = {"params": {"population": 60, "mutation_rate": 2.0}, "ca_probability": 0.2,
+             "elite": None}
+
+
+@dataclass(frozen=True)
+class Calibrated:
+    """The defaults of ``ga`` the calibration study chose (what the paper leaves open).
+
+    Attributes
+    ----------
+    params
+        Population, tournament size, crossover and mutation rates, mutation weights.
+    ca_probability
+        The chance a crossover or mutation acts on ``CA`` rather than ``CT``.
+    elite
+        Parents that compete with the offspring for the next population (None: all of them).
+    source
+        The file read, as ``"mrta_opt/models/ga_nonclustered.json"``, or ``"fallback"``.
+    """
+
+    params: GAParams
+    ca_probability: float
+    elite: int | None
+    source: str
+
+
+def load_defaults(path: str | Path = DEFAULTS_FILE) -> Calibrated:
+    """The calibrated defaults from ``path``, or the pre-study settings when it does not exist."""
+    p = Path(path)
+    source = "fallback"
+    data: dict[str, Any] = _FALLBACK
+    if p.is_file():
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+            source = (p.relative_to(p.parents[2]).as_posix() if len(p.parents) > 2
+                      else p.as_posix())
+        except (OSError, ValueError, RecursionError) as exc:
+            raise InputError("ga_defaults", f"cannot read {p}: {type(exc).__name__}: {exc}",
+                             source=str(p)) from None
+    try:
+        fields = dict(data["params"])
+        if "mutation_weights" in fields:
+            fields["mutation_weights"] = tuple(float(w) for w in fields["mutation_weights"])
+        # no iteration ceiling of its own: the criteria (rule, target, limits) bound the run
+        fields["max_iterations"] = 10**9
+        elite = data.get("elite")
+        return Calibrated(GAParams(**fields), float(data["ca_probability"]),
+                          None if elite is None else int(elite), source)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError("ga_defaults", f"cannot read {p}: {type(exc).__name__}: {exc}",
+                         source=str(p)) from None
+
+
+#: The calibrated defaults, read once at import.
+DEFAULTS = load_defaults()
+
+#: Defaults of this GA's :class:`GAParams` (``DEFAULTS.params``).
+NC_PARAMS = DEFAULTS.params
 
 
 @dataclass(frozen=True)
@@ -92,8 +184,10 @@ class GAOptions(Options):
                                         "also stop after this many generations")
     no_improvement: int | None = option(None, OrNone(Whole(1)),
                                         "also stop after this many generations without gain")
-    ca_probability: float = option(0.2, Interval(0, 1),
+    ca_probability: float = option(DEFAULTS.ca_probability, Interval(0, 1),
                                    "chance a crossover or mutation acts on CA, not CT")
+    elite: int | None = option(DEFAULTS.elite, OrNone(Whole(1)),
+                               "parents competing with the offspring (None: all)")
     restart_after: int | None = option(None, OrNone(Whole(1)),
                                        "a fresh population after this many stagnant generations")
 
@@ -245,12 +339,20 @@ def _generations(
     w_rev: float,
     p_ca: float,
     target: float,
+    elite: int,
     best_out: NDArray[np.float64],
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], int]:
-    """Up to ``n_gen`` generations, fewer if the best cost reaches ``target``; returns how many."""
+    """Up to ``n_gen`` generations, fewer if the best cost reaches ``target``; returns how many.
+
+    ``elite < 0``: the next population is the best of parents and offspring together; else only
+    the ``elite`` best parents compete with the offspring for the seats.
+    """
     npop, n_a = ca_pop.shape
     n_t = ct_pop.shape[1]
     total = npop + n_children + n_mutants
+    # the candidates for the next population: every parent, or only the elite ones
+    n_par = npop if elite < 0 else min(elite, npop)
+    cand = np.concatenate((np.arange(n_par), np.arange(npop, total))).astype(np.int64)
     all_ca = np.empty((total, n_a), dtype=np.int64)
     all_ct = np.empty((total, n_t), dtype=np.int64)
     allfit = np.empty(total)
@@ -287,7 +389,7 @@ def _generations(
                 all_ca[k] = ca_pop[i]
             allfit[k] = total_cost(all_ca[k], all_ct[k], robots, tasks, closed)
             k += 1
-        keep = _survivors(allfit, npop)
+        keep = cand[_survivors(allfit[cand], npop)]
         ca_pop = all_ca[keep]
         ct_pop = all_ct[keep]
         fit = allfit[keep]
@@ -406,12 +508,16 @@ def _run(instance: Instance, budget: Budget, opts: GAOptions,
     # so the same route set can differ in the last bits: allow TargetCost's relative 1e-9
     goal = float(target) + 1e-9 * abs(float(target)) if target is not None else -math.inf
 
-    rng = np.random.default_rng(np.random.SeedSequence(seed))
     npop = prm.population
+    if opts.elite is not None and opts.elite + prm.n_children + prm.n_mutants < npop:
+        raise InputError("elite", f"is {opts.elite}; expected at least population - offspring "
+                         f"per generation = {npop - prm.n_children - prm.n_mutants}")
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
     ca_pop, ct_pop = _initial(npop, n_a, n_t, cap, rng)
     if warm_start is not None:
         ca_pop[0] = [len(r) for r in warm_start.routes]
         ct_pop[0] = [t for r in warm_start.routes for t in r]
+    instance.require_euclidean("ga")  # route costs from the coordinates (total_cost)
     robots = np.ascontiguousarray(instance.robots)
     tasks = np.ascontiguousarray(instance.tasks)
     closed = instance.return_to_start
@@ -420,6 +526,7 @@ def _run(instance: Instance, budget: Budget, opts: GAOptions,
     ca_pop, ct_pop, fit = ca_pop[order], ct_pop[order], fit[order]
     per_gen = prm.n_children + prm.n_mutants
     w_swap, w_rev = prm.mutation_probs
+    elite = -1 if opts.elite is None else int(opts.elite)
     best = float(fit[0])
     best_ca, best_ct = ca_pop[0].copy(), ct_pop[0].copy()
     hist = [np.array([best])]
@@ -457,7 +564,7 @@ def _run(instance: Instance, budget: Budget, opts: GAOptions,
         with interrupt.restore_ctrl_c():
             ca_pop, ct_pop, fit, done = _generations(
                 ca_pop, ct_pop, fit, robots, tasks, cap, closed, rng, steps, prm.n_children,
-                prm.n_mutants, prm.tournament_size, w_swap, w_rev, float(p_ca), goal, out)
+                prm.n_mutants, prm.tournament_size, w_swap, w_rev, float(p_ca), goal, elite, out)
         pace.took(done, time.perf_counter() - t_call)
         out = out[:done]
         better = np.flatnonzero(np.diff(out, prepend=epoch_best) < 0)
@@ -489,6 +596,8 @@ def _run(instance: Instance, budget: Budget, opts: GAOptions,
         "last_improvement": int(last_imp),
         "nfe": int(npop * (1 + restarts) + it * per_gen),
         "ca_probability": float(p_ca),
+        "elite": opts.elite,
+        "defaults": DEFAULTS.source,
         "restart_after": restart_after,
         "restarts": restarts,
         "population": prm.population,
