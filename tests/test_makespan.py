@@ -171,3 +171,32 @@ def test_heuristics_under_makespan_beat_their_sum_runs_on_the_makespan(method: s
           for o in ("sum", "makespan")}
     assert by["makespan"].makespan < by["sum"].makespan
     assert by["makespan"].cost == by["makespan"].makespan
+
+
+def test_harness_runs_under_the_makespan_objective() -> None:
+    """compare's RunConfig(objective=...) solves every instance under it: the rows' cost is the
+    makespan, the gap is against the makespan MILP's bound, and a refusing method is refused."""
+    from mrta_opt.experiments.compare import run
+    from mrta_opt.experiments.config import RunConfig
+
+    with pytest.raises(InputError) as e:
+        RunConfig(cases=(1,), seeds=(0,), methods=("ga",), objective="makespan")
+    assert e.value.field == "methods"
+    with pytest.raises(InputError) as e:
+        RunConfig(cases=(1,), seeds=(0,), methods=("nearest",), objective="longest")
+    assert e.value.field == "objective"
+    cfg = RunConfig(cases=(1,), seeds=(0,), methods=("nearest", "milp"), objective="makespan",
+                    milp_time_limit=60.0)
+    df = run(cfg, out=None, progress=False)
+    assert set(df["objective"]) == {"makespan"}
+    assert (df["cost"] == df["makespan"]).all() and (df["length"] > df["cost"]).all()
+    milp = df[df["method"] == "milp"].iloc[0]
+    assert milp["status"] == "optimal" and milp["opt_gap"] <= 1e-4
+
+
+def test_compare_bad_objective_exits_2(capsys) -> None:
+    from mrta_opt.experiments.compare import main as compare_main
+
+    assert compare_main(["--objective", "min-max", "--cases", "1", "--out", "unused"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "objective" in err[0]

@@ -47,6 +47,7 @@ from mrta_opt.experiments.config import (
     RunConfig,
     UnitKey,
     find_instances,
+    optimises,
 )
 from mrta_opt.methods.registry import available_methods, get_spec, solve
 from mrta_opt.methods.spec import MethodSpec
@@ -82,12 +83,13 @@ def machine() -> str:
             f"{platform.system()} {platform.release()}")
 
 
-def _instance_for(case: int, seed: int, fire: bool) -> Instance:
+def _instance_for(case: int, seed: int, fire: bool, objective: str | None = None) -> Instance:
     if fire:
         from mrta_opt.blocks.imitation.scenario import fire_case
 
-        return fire_case(case, seed)
-    return paper_case(case, seed)
+        inst = fire_case(case, seed)
+        return inst if objective is None else inst.with_(objective=objective)
+    return paper_case(case, seed, objective=objective or "sum")
 
 
 def _spec(method: str) -> MethodSpec | None:
@@ -115,12 +117,16 @@ class Place:
         The Table 1 case, or ``None`` for a file.
     name, path, instance
         For a file: the row's ``instance`` key (the file name), the path and the instance read.
+    objective
+        The run's objective for a case's instances (``None``: the cases' own, ``sum``); a
+        file's instance has it already.
     """
 
     case: int | None = None
     name: str = ""
     path: str = ""
     instance: Instance | None = None
+    objective: str | None = None
 
     @property
     def key(self) -> int | str:
@@ -132,7 +138,7 @@ class Place:
         if self.instance is not None:
             return self.instance
         assert self.case is not None
-        return _instance_for(self.case, seed, fire)
+        return _instance_for(self.case, seed, fire, self.objective)
 
     def columns(self) -> dict[str, Any]:
         """The row's columns naming the place."""
@@ -157,6 +163,9 @@ class Place:
     def fingerprint(self) -> dict[str, Any]:
         """What the cache key holds of the place: the case, or the file's content."""
         if self.case is not None:
+            # the sum's keys stay as they were, so its cached rows still count
+            if self.objective not in (None, "sum"):
+                return {"case": self.case, "objective": self.objective}
             return {"case": self.case}
         assert self.instance is not None
         blob = json.dumps(instance_to_dict(self.instance), sort_keys=True, default=str)
@@ -172,13 +181,16 @@ def places_of(cfg: RunConfig) -> list[Place]:
         When a file cannot be read or is not a valid instance (naming the file and field).
     """
     if not cfg.instances:
-        return [Place(case=c) for c in cfg.cases]
+        return [Place(case=c, objective=cfg.objective) for c in cfg.cases]
     names = [Path(f).name for f in cfg.instances]
     out = []
     for path, name in zip(cfg.instances, names, strict=True):
         # the file name keys the rows; two files of one name (from two folders) use the path
         key = name if names.count(name) == 1 else path
-        out.append(Place(name=key, path=path, instance=read_instance(path)))
+        inst = read_instance(path)
+        if cfg.objective is not None and cfg.objective != inst.objective:
+            inst = inst.with_(objective=cfg.objective, makespan_weight=1.0)
+        out.append(Place(name=key, path=path, instance=inst))
     return out
 
 
@@ -219,6 +231,7 @@ def run_unit(place: Place, seed: int, method: str, time_limit: float | None, n_j
     row.update(**place.columns(), n_tasks=inst.n_tasks, n_robots=inst.n_robots,
                model=spec.model if spec is not None else "routing",
                cap=inst.max_tasks_per_robot, scenario=place.scenario(fire),
+               objective=inst.objective,
                time_limit_s=time_limit, wall_s=wall, error="")
     # a unit cut short by a stop request is no measurement: the parent does not cache it
     row["interrupted"] = bool(res.info.get("interrupted", False))
@@ -590,7 +603,8 @@ def _frame(entries: dict[UnitKey, dict[str, Any]],
     for pkg, ver in versions.items():
         df[f"version_{pkg}"] = ver
     front = ["case", "instance", "seed", "method", "model", "status", "n_tasks", "n_robots",
-             "cost", "makespan", "lower_bound", "best_bound", "opt_gap", "best_known",
+             "objective", "cost", "makespan", "length", "lower_bound", "best_bound", "opt_gap",
+             "best_known",
              "gap_to_best_known", "runtime_s", "speedup_vs_ga", "checked"]
     cols = [c for c in front if c in df] + [c for c in df if c not in front]
     return df[cols].sort_values(pair, kind="stable").reset_index(drop=True)
@@ -648,6 +662,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-jobs", type=int, default=1)
     p.add_argument("--out", default="results", help="output folder (default results/)")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--objective", default=None,
+                   help="solve every instance under this objective: sum, makespan or "
+                        "sum+makespan (weight 1); costs, bounds and gaps are then of it, and "
+                        "the methods that refuse it are left out (default: the instances' own)")
     return p
 
 
@@ -658,8 +676,10 @@ def config_from_args(a: argparse.Namespace) -> RunConfig:
                                   "expected one of the two")
     base = RunConfig.quick() if a.quick else None
     kw: dict[str, Any] = asdict(base) if base is not None else {}
-    have = set(available_methods())
-    if base is None:
+    have = {m for m in available_methods() if optimises(m, a.objective)}
+    if a.objective is not None:
+        kw["objective"] = a.objective
+    if base is None or a.objective is not None:
         kw["methods"] = tuple(m for m in DEFAULT_METHODS + DEFAULT_FIRE_METHODS if m in have)
     if a.instances is not None:
         # the fire methods need fire instances (per-task size and health), which a user's file

@@ -16,11 +16,12 @@ from typing import Any
 
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.generate import PAPER_CASES
+from mrta_opt.core.instance import OBJECTIVES
 from mrta_opt.core.workers import check_n_jobs
 from mrta_opt.methods.registry import available_methods, get_spec
 
 __all__ = ["DEFAULT_FIRE_METHODS", "DEFAULT_METHODS", "INSTANCE_SUFFIXES", "RunConfig", "UnitKey",
-           "find_instances"]
+           "find_instances", "methods_for", "optimises"]
 
 #: Routing methods in the order they run for each instance (milp last: it is warm-started).
 DEFAULT_METHODS = ("nearest", "assignment", "clustered-ga", "clustered-ls", "ortools", "ga",
@@ -99,6 +100,11 @@ class RunConfig:
     hang_factor, hang_grace_s
         A unit that runs longer than ``hang_factor * its time limit + hang_grace_s`` seconds
         is killed and recorded as a failure row.
+    objective
+        The objective every instance is solved under (``Instance.objective``: ``"sum"``,
+        ``"makespan"`` or ``"sum+makespan"`` with weight 1), so every cost, bound and gap is
+        of it; ``None``: as the instances state (the Table 1 cases: ``"sum"``). A method that
+        does not optimise it (its spec's ``objectives``) is refused here.
     """
 
     cases: tuple[int, ...] = (1, 2, 3, 4, 5)
@@ -114,6 +120,7 @@ class RunConfig:
     n_jobs: int = 1
     hang_factor: float = 3.0
     hang_grace_s: float = 60.0
+    objective: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("cases", "seeds", "methods", "instances", "warm_started"):
@@ -130,6 +137,15 @@ class RunConfig:
             raise InputError("seeds", f"is {list(self.seeds)}; expected whole numbers >= 0")
         for m in self.methods:
             _check_method("methods", m)
+        if self.objective is not None and self.objective not in OBJECTIVES:
+            raise InputError("objective", f"is {self.objective!r:.60}; expected one of "
+                                          f"{list(OBJECTIVES)}")
+        if self.objective not in (None, "sum"):
+            for m in self.methods:
+                if not optimises(m, self.objective):
+                    raise InputError("methods", f"has {m!r}, which does not optimise objective "
+                                                f"{self.objective!r} (it refuses it); methods "
+                                                f"that do: {methods_for(self.objective)}")
         for m in self.warm_started:
             if m in self.methods and not _takes_warm_start(m):
                 raise InputError("warm_started", f"has {m!r}, which takes no warm start")
@@ -162,7 +178,8 @@ class RunConfig:
     def quick(cls, **changes: Any) -> RunConfig:
         """Cases 1-2, one seed, short limits: a minute or less (``changes`` override)."""
         have = set(available_methods())
-        methods = tuple(m for m in DEFAULT_METHODS + DEFAULT_FIRE_METHODS if m in have)
+        methods = tuple(m for m in DEFAULT_METHODS + DEFAULT_FIRE_METHODS if m in have
+                        and optimises(m, changes.get("objective")))
         kw: dict[str, Any] = {"cases": (1, 2), "seeds": (0,), "methods": methods,
                               "milp_time_limit": 5.0, "ortools_time_limit": 1.0,
                               "ga_time_cap": 3.0, **changes}
@@ -196,6 +213,22 @@ def _check_method(field_name: str, m: Any) -> None:
         return
     raise InputError(field_name, f"has {m!r}; available: {sorted(available_methods())}, or "
                                  "module:function")
+
+
+def optimises(method: str, objective: str | None) -> bool:
+    """Whether ``method`` optimises ``objective`` (``None``: the instances' own, taken as yes);
+    a method that cannot be imported is left to its unit, which reports why."""
+    if objective is None:
+        return True
+    try:
+        return objective in get_spec(method).objectives
+    except InputError:
+        return True
+
+
+def methods_for(objective: str) -> list[str]:
+    """The available methods that optimise ``objective``."""
+    return [m for m in available_methods() if optimises(m, objective)]
 
 
 def _takes_warm_start(m: str) -> bool:

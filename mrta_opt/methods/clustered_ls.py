@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from mrta_opt.blocks.localsearch import MOVES, LSParams, improve_routes
-from mrta_opt.blocks.minmax import balanced_greedy, improve_minmax
+from mrta_opt.blocks.minmax import balanced_greedy, improve_minmax, iterated_minmax
 from mrta_opt.core.budget import Budget
 from mrta_opt.core.errors import CheckFailedError, InputError
 from mrta_opt.core.instance import Instance
@@ -196,6 +196,10 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
     return _run_sum(instance, budget, opts, warm_start)
 
 
+#: Ruin-and-recreate rounds of the min-max search (a round budget: the same seed, the same routes)
+MINMAX_ROUNDS = 100
+
+
 def _run_minmax(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
                 warm_start: Solution | None) -> Result:
     """The makespan objectives: the min-sum search's routes, the balancing greedy's and the
@@ -231,7 +235,14 @@ def _run_minmax(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
         if best is None or cost < best[0]:
             best = (cost, name, improved)
     assert best is not None
-    info.update(final_cost=best[0], started_from=best[1])
+    # then ruin and recreate from the best of them, seeded: the descent alone stalled about 10%
+    # above the proven optimum on Table 1 case 1 (benchmarks/README.md, bench_makespan.py)
+    rng = np.random.default_rng(np.random.SeedSequence([budget.seed, 2]))
+    routes = iterated_minmax(instance, best[2], rng, rounds=MINMAX_ROUNDS, deadline=deadline)
+    cost = evaluate(instance, routes).cost
+    if cost < best[0]:
+        best = (cost, f"{best[1]}+ruin_recreate", routes)
+    info.update(final_cost=best[0], started_from=best[1], minmax_rounds=MINMAX_ROUNDS)
     stage_times = {f"sum/{k}": v for k, v in base.stage_times.items()}
     stage_times["minmax_search"] = time.perf_counter() - t1
     return Result("clustered-ls", Status.FEASIBLE, Solution(best[2]),

@@ -48,7 +48,8 @@ The objective is ``T`` (``makespan``) or ``sum_r L_r + w T`` (``sum+makespan``, 
 ``sum_r L_r >= LB_sum``).
 
 The incumbent is :func:`~mrta_opt.blocks.minmax.balanced_greedy` (or the warm start, whichever is
-better), improved by :func:`~mrta_opt.blocks.minmax.improve_minmax`, and handed to HiGHS. The
+better), improved by :func:`~mrta_opt.blocks.minmax.iterated_minmax` (within a tenth of the time
+limit, 100 rounds at most), and handed to HiGHS. The
 model is built in HiGHS' matrix form; the engine options of the min-sum model (``engine``
 ``scip``, ``flow``, ...) do not apply and are refused when set.
 """
@@ -66,7 +67,7 @@ from numpy.typing import NDArray
 
 from mrta_opt.blocks.exact._highs import new_highs, threads_for, unit_scale
 from mrta_opt.blocks.exact.options import MilpOptions
-from mrta_opt.blocks.minmax import balanced_greedy, improve_minmax, route_lengths
+from mrta_opt.blocks.minmax import balanced_greedy, iterated_minmax, route_lengths
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.memory import check_fits
@@ -461,7 +462,8 @@ def run_makespan_milp(instance: Instance, options: MilpOptions, *, seed: int = 0
             best, source = r, name
     if best is not None and options.heuristic == "ils":
         budget = 0.1 * (time_limit if time_limit is not None else 10.0)
-        better = improve_minmax(inst, best, deadline=min(deadline, time.perf_counter() + budget))
+        better = iterated_minmax(inst, best, np.random.default_rng(seed), rounds=100,
+                                 deadline=min(deadline, time.perf_counter() + budget))
         if objective(better) < objective(best) - 1e-9:
             best, source = better, f"{source}+ls"
     stage["heuristic"] = time.perf_counter() - t0
