@@ -200,3 +200,24 @@ def test_compare_bad_objective_exits_2(capsys) -> None:
     assert compare_main(["--objective", "min-max", "--cases", "1", "--out", "unused"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "objective" in err[0]
+
+
+def test_minmax_search_is_never_worse_feasible_and_seeded() -> None:
+    """The balancing greedy respects the cap; the descent and the ruin-and-recreate rounds never
+    return a worse route set, and one seed gives one route set."""
+    import numpy as np
+
+    from mrta_opt.blocks.minmax import balanced_greedy, improve_minmax, iterated_minmax
+
+    for closed in (False, True):
+        inst = uniform(15, 3, 2, return_to_start=closed, objective="makespan",
+                       max_tasks_per_robot=6)
+        start = balanced_greedy(inst)
+        ev0 = evaluate(inst, start)
+        assert ev0.feasible
+        down = improve_minmax(inst, start)
+        assert evaluate(inst, down).feasible and evaluate(inst, down).cost <= ev0.cost + 1e-9
+        a = iterated_minmax(inst, start, np.random.default_rng(3), rounds=30)
+        b = iterated_minmax(inst, start, np.random.default_rng(3), rounds=30)
+        assert a == b and evaluate(inst, a).feasible
+        assert evaluate(inst, a).cost <= evaluate(inst, down).cost + 1e-9

@@ -191,6 +191,21 @@ class _Search:
                         return True
         return False
 
+    def tails(self, i: int) -> bool:
+        """Exchange the tail of route ``i`` with the tail of another route (2-opt*)."""
+        r = self.routes[i]
+        for k in range(self.inst.n_robots):
+            if k == i:
+                continue
+            s = self.routes[k]
+            for p in range(len(r) + 1):
+                for q in range(len(s) + 1):
+                    if p == len(r) and q == len(s):
+                        continue  # no change; p = q = 0 swaps whole routes between robots
+                    if self.try_routes({i: r[:p] + s[q:], k: s[:q] + r[p:]}):
+                        return True
+        return False
+
     def swap(self, i: int) -> bool:
         """Exchange a task of route ``i`` with one of another route, each in the other's place."""
         r = self.routes[i]
@@ -207,7 +222,8 @@ class _Search:
 
 def improve_minmax(instance: Instance, routes: Sequence[Sequence[int]], *,
                    deadline: float | None = None, max_passes: int = 10_000) -> list[list[int]]:
-    """First-improvement descent (2-opt, relocate, swap) on the instance's objective, then the
+    """First-improvement descent (2-opt, relocate, swap, tail exchange) on the instance's
+    objective, then the
     total length; never returns a worse route set than it was given.
 
     The routes are tried longest first, since only moves touching the longest route can lower
@@ -229,7 +245,7 @@ def improve_minmax(instance: Instance, routes: Sequence[Sequence[int]], *,
         if deadline is not None and time.perf_counter() > deadline:
             break
         order = sorted(range(instance.n_robots), key=lambda i: -s.len[i])
-        if not any(s.two_opt(i) or s.relocate(i) or s.swap(i) for i in order):
+        if not any(s.two_opt(i) or s.relocate(i) or s.swap(i) or s.tails(i) for i in order):
             break
     return s.routes
 
