@@ -88,7 +88,17 @@ def objective_optimum(inst: Instance) -> float:
         for i in range(n_a):
             key = (i, tuple(t for t in range(n_t) if owner[t] == i))
             if key not in cache:
-                cache[key] = route_optimum(inst, *key)
+                cache[key] = _priced_optimum(inst, *key)
             lengths.append(cache[key])
         best = min(best, inst.objective_value(math.fsum(lengths), max(lengths, default=0.0)))
     return best
+
+
+def _priced_optimum(inst: Instance, robot: int, tasks: tuple[int, ...]) -> float:
+    """Best route length for one robot over a set of tasks, every order priced by the
+    independent check's ``route_length`` (so a travel-cost matrix is honoured)."""
+    from mrta_opt.core.solution import route_length
+
+    if not tasks:
+        return 0.0
+    return min(route_length(inst, robot, perm) for perm in itertools.permutations(tasks))

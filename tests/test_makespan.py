@@ -221,3 +221,23 @@ def test_minmax_search_is_never_worse_feasible_and_seeded() -> None:
         b = iterated_minmax(inst, start, np.random.default_rng(3), rounds=30)
         assert a == b and evaluate(inst, a).feasible
         assert evaluate(inst, a).cost <= evaluate(inst, down).cost + 1e-9
+
+
+def test_milp_makespan_on_an_asymmetric_matrix_matches_the_brute_force() -> None:
+    """Travel costs from an asymmetric matrix, closed routes: the closing legs are priced in
+    their own direction by the model as by evaluate."""
+    import numpy as np
+    from _brute import objective_optimum
+
+    from mrta_opt import solve
+
+    base = _tiny(1, True, "makespan")
+    n = base.n_robots + base.n_tasks
+    pts = np.vstack([base.robots, base.tasks])
+    full = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+    skew = full * np.random.default_rng(5).uniform(1.0, 2.0, size=(n, n))
+    np.fill_diagonal(skew, 0.0)
+    inst = base.with_(travel_costs=skew)
+    r = solve(inst, "milp")
+    assert r.status.value == "optimal"
+    assert r.cost == pytest.approx(objective_optimum(inst), rel=1e-9)

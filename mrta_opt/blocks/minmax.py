@@ -30,10 +30,8 @@ _RECORD = 0.03  # iterated_minmax walks on rounds within 3% of the best objectiv
 
 def _closing(instance: Instance) -> NDArray[np.float64]:
     """Cost from task ``j`` back to robot ``i``'s start, ``(N_a, N_t)``: the closing legs."""
-    # instances with asymmetric travel costs carry the reverse legs as task_robot (N_t, N_a);
-    # for the Euclidean ones they are robot_task itself
-    back = getattr(instance, "task_robot", None)
-    return np.asarray(back).T if back is not None else instance.robot_task
+    # task_robot is (N_t, N_a), each leg priced in its own direction (asymmetric costs)
+    return np.asarray(instance.task_robot).T
 
 
 def route_lengths(instance: Instance, routes: Sequence[Sequence[int]]) -> list[float]:

@@ -90,8 +90,7 @@ _SUM_ONLY = ("engine", "flow_every", "scip_params", "start_priority", "interrupt
 
 
 def _closing(instance: Instance) -> NDArray[np.float64]:
-    back = getattr(instance, "task_robot", None)  # asymmetric travel costs: the reverse legs
-    return np.asarray(back).T if back is not None else instance.robot_task
+    return np.asarray(instance.task_robot).T  # the way back, in its own direction
 
 
 def _farthest_task(instance: Instance) -> float:
@@ -440,8 +439,8 @@ def run_makespan_milp(instance: Instance, options: MilpOptions, *, seed: int = 0
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     threads = options.thread_count(n_jobs)
     # solved in power-of-two units like the min-sum model (exact; see _highs.unit_scale)
-    # (an instance given by a cost matrix has no coordinates to scale)
-    f = unit_scale(instance) if getattr(instance, "has_coordinates", True) else 1.0
+    # (only straight-line costs scale with the coordinates: a matrix or a rounded metric not)
+    f = unit_scale(instance) if instance.is_euclidean else 1.0
     inst = instance if f == 1.0 else instance.with_(robots=instance.robots * f,
                                                     tasks=instance.tasks * f)
 
