@@ -30,7 +30,13 @@ The clauses (:data:`CLAUSES`), each read from the method's
     it), never below the bound of a proven ``milp`` optimum of it;
 ``optimum``
     on a tiny instance no cost is below the bound of a proven ``milp`` optimum, and no claimed
-    lower bound is above that optimum's cost.
+    lower bound is above that optimum's cost;
+``travel_costs``
+    on an instance with an asymmetric ``travel_costs`` matrix the method either refuses with
+    an :class:`~mrta_opt.core.errors.InputError` naming ``travel_costs`` or gives a checked
+    feasible result (its cost the check's, priced from the matrix); and when it is
+    reproducible, the Euclidean distances given as a matrix give the routes the coordinates
+    give.
 
 Methods of the fire scenario (``spec.scenario == "fire"``) run on fire instances
 (:func:`mrta_opt.blocks.imitation.scenario.fire_instance`), with the same geometry.
@@ -93,8 +99,8 @@ class _Run:
 
 
 def _like(base: Instance, *, robots: Any = None, tasks: Any = None, keep: Sequence[int] | None
-          = None, cap: Any = "same", closed: bool | None = None, name: str | None = None
-          ) -> Instance:
+          = None, cap: Any = "same", closed: bool | None = None, name: str | None = None,
+          travel_costs: Any = None) -> Instance:
     """``base`` with some fields changed, its per-task attributes and extra keys carried over
     (``keep``: the tasks kept, in order)."""
     idx = np.arange(base.n_tasks) if keep is None else np.asarray(keep, dtype=np.int64)
@@ -106,6 +112,7 @@ def _like(base: Instance, *, robots: Any = None, tasks: Any = None, keep: Sequen
         name=base.name if name is None else name,
         attributes={k: v[idx] for k, v in base.attributes.items()},
         extra=base.extra,
+        travel_costs=travel_costs,
     )
 
 
@@ -238,6 +245,34 @@ def optimum(run: _Run) -> str:
     return PASSED
 
 
+def travel_costs(run: _Run) -> str:
+    """Honour an asymmetric matrix or refuse it naming ``travel_costs``; a matrix of the
+    Euclidean distances gives the coordinates' routes."""
+    base = run.instance(8, 2, 7, cap=5)
+    full = base.full_costs()
+    skew = full * np.random.default_rng(7).uniform(1.0, 2.0, size=full.shape)
+    np.fill_diagonal(skew, 0.0)
+    skewed = _like(base, travel_costs=skew, name="asymmetric-matrix")
+    try:
+        res = solve(skewed, run.name, seed=0, time_limit=run.time_limit)
+    except InputError as e:
+        if e.field != "travel_costs":
+            raise run.fail("travel_costs", skewed, f"refused naming {e.field!r}, not "
+                                                   f"travel_costs: {e}") from e
+        return f"not applicable: refuses a travel_costs matrix ({e})"
+    except Exception as e:
+        raise run.fail("travel_costs", skewed, f"solve raised {type(e).__name__}: {e}") from e
+    _check_feasible(run, "travel_costs", skewed, res)
+    if run.spec.reproducible:
+        same = _like(base, travel_costs=full, name="euclidean-as-matrix")
+        a = run.solve("travel_costs", base, seed=0)
+        b = run.solve("travel_costs", same, seed=0)
+        if a.solution != b.solution:
+            raise run.fail("travel_costs", same, f"gave {b.summary()}, but the coordinates "
+                                                 f"gave {a.summary()}")
+    return PASSED
+
+
 def objective(run: _Run) -> str:
     """Under each makespan objective: refuse naming ``objective``, or a checked result whose
     cost is the objective's value, not below a proven optimum's bound."""
@@ -286,6 +321,7 @@ CLAUSES: dict[str, Callable[[_Run], str]] = {
     "edge_cases": edge_cases,
     "optimum": optimum,
     "objective": objective,
+    "travel_costs": travel_costs,
 }
 
 

@@ -256,3 +256,148 @@ def test_euc_2d_file_with_coordinates_and_a_depot(tmp_path: Path) -> None:
     assert inst.metric == "ceil_2d" and inst.robots.tolist() == [[1, 1]]
     assert inst.tasks.tolist() == [[0, 0], [5, 5]]
     assert inst.robot_task.tolist() == [[2.0, 6.0]]  # ceil(1.41), ceil(5.66)
+
+
+# --- every method on it --------------------------------------------------------------------------
+
+#: Methods that price legs from the instance's travel costs; the rest refuse a matrix.
+HONOURS = {"nearest", "assignment", "milp", "ortools"}
+
+
+def _brute(inst: Instance) -> float:
+    """Minimum total cost over all route sets, by enumeration on the full matrix alone."""
+    m, na, nt, cap = inst.full_costs(), inst.n_robots, inst.n_tasks, inst.cap
+    best_route: dict[tuple[int, tuple[int, ...]], float] = {}
+
+    def route(i: int, ts: tuple[int, ...]) -> float:
+        if not ts:
+            return 0.0
+        if (i, ts) not in best_route:
+            best = math.inf
+            for perm in itertools.permutations(ts):
+                nodes = [i, *(na + t for t in perm)] + ([i] if inst.return_to_start else [])
+                best = min(best, sum(m[a, b] for a, b in itertools.pairwise(nodes)))
+            best_route[i, ts] = best
+        return best_route[i, ts]
+
+    best = math.inf
+    for owner in itertools.product(range(na), repeat=nt):
+        if max(owner.count(i) for i in range(na)) > cap:
+            continue
+        best = min(best, sum(route(i, tuple(t for t in range(nt) if owner[t] == i))
+                             for i in range(na)))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("closed", [False, True])
+def test_milp_matches_brute_force_on_asymmetric_matrices(seed: int, closed: bool) -> None:
+    m = _asym(2, 5, seed)
+    inst = Instance(2, 5, travel_costs=m, return_to_start=closed,
+                    max_tasks_per_robot=3 if seed % 2 else None)
+    assert not inst.is_symmetric
+    res = solve(inst, "milp", time_limit=60)
+    assert res.status is Status.OPTIMAL
+    assert res.cost == pytest.approx(_brute(inst), rel=1e-9)
+
+
+@pytest.mark.parametrize("metric", ["euc_2d", "att", "manhattan"])
+def test_milp_matches_brute_force_on_metrics(metric: str) -> None:
+    rng = np.random.default_rng(5)
+    inst = Instance(rng.random((2, 2)) * 50, rng.random((5, 2)) * 50, travel_costs=metric,
+                    return_to_start=True)
+    res = solve(inst, "milp", time_limit=60)
+    assert res.status is Status.OPTIMAL
+    assert res.cost == pytest.approx(_brute(inst), rel=1e-9)
+
+
+def test_lower_bound_holds_on_asymmetric_costs() -> None:
+    from mrta_opt.blocks.exact.routing import lower_bound
+    for seed in range(4):
+        inst = Instance(2, 5, travel_costs=_asym(2, 5, seed), return_to_start=bool(seed % 2))
+        assert 0 < lower_bound(inst) <= _brute(inst) + 1e-9
+
+
+@pytest.mark.parametrize("method", ["nearest", "assignment", "milp", "ortools"])
+def test_matrix_and_coordinates_give_the_same_routes_and_costs(method: str) -> None:
+    from mrta_opt import uniform
+    base = uniform(14, 3, seed=2, return_to_start=True)
+    as_matrix = base.with_(travel_costs=base.full_costs())
+    no_coords = base.with_(robots=3, tasks=14, travel_costs=base.full_costs())
+    a, b, c = (solve(i, method, seed=0, time_limit=2) for i in (base, as_matrix, no_coords))
+    assert a.solution == b.solution == c.solution
+    assert a.cost == b.cost == c.cost
+
+
+def test_clustered_ls_from_nearest_honours_an_asymmetric_matrix() -> None:
+    m = _asym(2, 12, 3)
+    inst = Instance(2, 12, travel_costs=m, return_to_start=True)
+    res = solve(inst, "clustered-ls", seed=0, start="nearest")
+    assert res.cost == evaluate(inst, res.solution).cost
+    assert res.cost <= solve(inst, "nearest").cost
+    with pytest.raises(InputError, match="clustered-ga prices legs") as e:
+        solve(inst, "clustered-ls", seed=0)  # its default start is the clustered GA
+    assert e.value.field == "travel_costs"
+
+
+@pytest.mark.parametrize("method", ["ga", "clustered-ga"])
+@pytest.mark.parametrize("costs", ["euc_2d", "matrix"])
+def test_methods_that_measure_straight_lines_refuse_other_costs(method: str, costs: str) -> None:
+    from mrta_opt import uniform
+    base = uniform(10, 2, seed=0)
+    inst = base.with_(travel_costs=base.full_costs() if costs == "matrix" else costs)
+    with pytest.raises(InputError) as e:
+        solve(inst, method, seed=0, time_limit=2)
+    assert e.value.field == "travel_costs"
+
+
+def test_contract_clause_every_method_honours_or_refuses() -> None:
+    from mrta_opt import available_methods
+    from mrta_opt.testing import PASSED, check_method
+    for method in available_methods():
+        outcome = check_method(method, clauses=["travel_costs"], time_limit=0.3)["travel_costs"]
+        if method in HONOURS:
+            assert outcome == PASSED, method
+        else:
+            assert outcome.startswith("not applicable: refuses"), (method, outcome)
+
+
+# --- local search on asymmetric costs ------------------------------------------------------------
+
+def _ls_run(inst: Instance, seed: int):
+    from mrta_opt.blocks import localsearch as ls
+    from mrta_opt.blocks.constructive import nearest_routes
+    start = nearest_routes(inst)
+    params = ls.LSParams(ils_iterations=30, moves=ls.MOVES)  # every move on, cross too
+    routes, info = ls.improve_routes(inst, start, np.random.default_rng(seed), params)
+    return start, routes, info
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("closed", [False, True])
+def test_local_search_deltas_match_recomputation_on_asymmetric_costs(seed: int,
+                                                                      closed: bool) -> None:
+    """The search's running cost (start minus every move's delta) is the check's cost."""
+    inst = Instance(3, 30, travel_costs=_asym(3, 30, seed), return_to_start=closed,
+                    max_tasks_per_robot=14)
+    start, routes, info = _ls_run(inst, seed)
+    assert info["start_cost"] == pytest.approx(evaluate(inst, start).cost, rel=1e-12)
+    assert info["final_cost"] == pytest.approx(evaluate(inst, routes).cost, rel=1e-9)
+    assert info["final_cost"] <= info["start_cost"]
+
+
+def test_reversing_moves_are_off_on_asymmetric_costs_only() -> None:
+    """search_flags switches them off on an asymmetric matrix (forced on there, the descent
+    was seen to cycle for ever on moves whose end-arc deltas looked improving), and keeps
+    them on a symmetric one, where the deltas still match recomputation."""
+    from mrta_opt.blocks import localsearch as ls
+    sym = Instance(3, 30, travel_costs=(lambda m: m + m.T)(_asym(3, 30, 0)),
+                   max_tasks_per_robot=14)
+    asym = Instance(3, 30, travel_costs=_asym(3, 30, 0))
+    on = ls.search_flags(sym, ls.LSParams(moves=ls.MOVES))
+    off = ls.search_flags(asym, ls.LSParams(moves=ls.MOVES))
+    assert on.tolist() == [1] * (len(ls.MOVES) + 1)
+    assert off[ls.MOVES.index("two_opt")] == 0 and off[ls.MOVES.index("two_opt_star_rev")] == 0
+    assert off[-1] == 0 and off[ls.MOVES.index("relocate")] == 1
+    _, routes, info = _ls_run(sym, 0)
+    assert info["final_cost"] == pytest.approx(evaluate(sym, routes).cost, rel=1e-9)

@@ -20,6 +20,12 @@ Moves (each can be switched off, for the ablation in ``benchmarks/ablate_improve
 * ``two_opt``: a stretch of one route reversed;
 * ``oropt_intra``: a segment of 1..``max_segment`` tasks moved elsewhere in its own route.
 
+Costs may be asymmetric (an instance's ``travel_costs`` matrix, docs/PROBLEM.md): every leg is
+read from ``d[from, to]``. The deltas of moves that reverse a stretch count only the arcs at its
+ends, which is exact only when each arc costs the same both ways, so on an asymmetric instance
+those moves are **switched off**: ``two_opt``, ``two_opt_star_rev`` and the reversed variants of
+``relocate``/``oropt_inter``/``swap``/``cross``/``oropt_intra`` (the forward variants stay).
+
 Each round of the perturbation removes a random task and its nearest neighbours and reinserts
 them by cheapest insertion (in a share of the rounds only into robots that still have tasks, so
 that routes can merge), then runs the local search again; a worse result is accepted within a
@@ -168,9 +174,10 @@ def node_matrix(instance: Instance) -> NDArray[np.float64]:
     d[:n_t, :n_t] = instance.task_task
     rt = instance.robot_task
     d[n_t:n_t + n_a, :n_t] = rt
-    d[:n_t, n_t:n_t + n_a] = rt.T
+    back = instance.task_robot  # task -> start, which an asymmetric matrix prices apart
+    d[:n_t, n_t:n_t + n_a] = back
     if instance.return_to_start:
-        d[:n_t, n_t + n_a:] = rt.T
+        d[:n_t, n_t + n_a:] = back
     # start -> own end is an empty route, 0 either way; other start/end pairs are never used
     return d
 
@@ -380,7 +387,7 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                 if lb == 0:
                     old = d[pa, a1] + d[a2, na] + d[v, nb]
                     base = d[pa, na]
-                    for ra in range(2 if la > 1 else 1):
+                    for ra in range(2 if la > 1 and flags[8] else 1):
                         f = a2 if ra else a1
                         la_ = a1 if ra else a2
                         delta = base + d[v, f] + d[la_, nb] - old
@@ -392,11 +399,11 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                     bb1 = rt[rv, iv + 1]
                     bb2 = rt[rv, iv + lb]
                     old = d[pa, a1] + d[a2, na] + d[v, bb1] + d[bb2, nb]
-                    for ra in range(2 if la > 1 else 1):
+                    for ra in range(2 if la > 1 and flags[8] else 1):
                         f = a2 if ra else a1
                         la_ = a1 if ra else a2
                         ins_a = d[v, f] + d[la_, nb]
-                        for rb in range(2 if lb > 1 else 1):
+                        for rb in range(2 if lb > 1 and flags[8] else 1):
                             g = bb2 if rb else bb1
                             lg = bb1 if rb else bb2
                             delta = d[pa, g] + d[lg, na] + ins_a - old
@@ -505,7 +512,7 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
             na = _node(rt, rl, r, iu + la, n_t, n_a)
             w = _node(rt, rl, r, iv + 1, n_t, n_a)
             base = d[pa, na] - d[pa, a1] - d[a2, na] - d[v, w]
-            for ra in range(2 if la > 1 else 1):
+            for ra in range(2 if la > 1 and flags[8] else 1):
                 f = a2 if ra else a1
                 la_ = a1 if ra else a2
                 delta = base + d[v, f] + d[la_, w]
@@ -692,6 +699,18 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
     state[3] = cur
 
 
+def search_flags(instance: Instance, params: LSParams) -> NDArray[np.int64]:
+    """The compiled search's switches: one per move of :data:`MOVES`, then whether reversed
+    segments are allowed; every reversing move off when the costs are asymmetric (the module
+    docstring says why)."""
+    flags = np.append(params.flags(), np.int64(1))
+    if not instance.is_symmetric:
+        flags[MOVES.index("two_opt")] = 0
+        flags[MOVES.index("two_opt_star_rev")] = 0
+        flags[len(MOVES)] = 0
+    return flags
+
+
 def route_cost(instance: Instance, routes: list[list[int]]) -> float:
     """Total cost of ``routes`` on the search's node matrix (fast; not the independent check)."""
     st = RouteState.from_routes(routes, instance.cap)
@@ -749,7 +768,7 @@ def improve_routes(
     best_rt = st.rt.copy()
     best_rl = st.rl.copy()
     state = np.array([0.0, float(p.ils_iterations), start, start, 0.0])
-    flags = p.flags()
+    flags = search_flags(instance, p)
     # the first call does the descent and no rounds, to record its cost
     with interrupt.restore_ctrl_c():
         _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,

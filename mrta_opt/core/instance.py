@@ -318,6 +318,21 @@ class Instance:
             np.fill_diagonal(d, 0.0)  # GEO's formula gives 1 from a node to itself
         return _checked(d, "task_task")
 
+    def full_costs(self) -> NDArray[np.float64]:
+        """The ``(N_a + N_t)`` square matrix of every leg's cost, starts first then tasks, as
+        in a ``travel_costs`` matrix (a new array; for a metric, built from the coordinates)."""
+        if isinstance(self.travel_costs, np.ndarray):
+            return np.array(self.travel_costs)
+        n_a = self.n_robots
+        _check_matrix_fits(n_a + self.n_tasks, n_a + self.n_tasks, "tasks")
+        m = np.zeros((n_a + self.n_tasks, n_a + self.n_tasks))
+        m[:n_a, :n_a] = metric_block(self.metric, self.robots, self.robots)
+        m[:n_a, n_a:] = self.robot_task
+        m[n_a:, :n_a] = self.task_robot
+        m[n_a:, n_a:] = self.task_task
+        np.fill_diagonal(m, 0.0)
+        return m
+
     @cached_property
     def extent(self) -> float:
         """The instance's length scale, for tolerances that must not depend on the units: the

@@ -216,6 +216,8 @@ def solve_clustered_ga(
 def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
          warm_start: Solution | None) -> Result:
     """``SPEC.run``: :func:`solve_clustered_ga` with a checked budget and options."""
+    # the per-cluster GA prices routes from the coordinates (blocks/ga/clustered.py)
+    instance.require_euclidean("clustered-ga")
     t_start = time.perf_counter()
     seed, time_limit, n_jobs = budget.seed, budget.time_limit, budget.n_jobs
     prm = as_params(opts.params)

@@ -160,6 +160,8 @@ def solve_mmp(instance: Instance, *, seed: int = 0, time_limit: float | None = N
 def _run_mmp(instance: Instance, budget: Budget, opts: MMPOptions,
              warm_start: Solution | None) -> Result:
     """``SPEC.run``: :func:`solve_mmp` with a checked budget and options."""
+    # the fire scenario's features and mission times measure straight lines (blocks/imitation)
+    instance.require_euclidean("mmp")
     seed = budget.seed
     t0 = time.perf_counter()
     w, source = resolve_weights(opts)
@@ -217,6 +219,7 @@ def solve_clustered_mmp(instance: Instance, *, seed: int = 0, time_limit: float 
 def _run_clustered_mmp(instance: Instance, budget: Budget, opts: MMPOptions,
                        warm_start: Solution | None) -> Result:
     """``CLUSTERED_SPEC.run``: :func:`solve_clustered_mmp` with a checked budget and options."""
+    instance.require_euclidean("clustered-mmp")  # as mmp: straight-line features and times
     seed = budget.seed
     t0 = time.perf_counter()
     w, source = resolve_weights(opts)

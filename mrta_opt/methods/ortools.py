@@ -56,7 +56,7 @@ def _scaled_matrix(instance: Instance) -> tuple[list[list[int]], list[int], list
     d[:n_t, :n_t] = instance.task_task
     d[n_t:n_t + n_a, :n_t] = instance.robot_task
     if instance.return_to_start:
-        d[:n_t, n_t:n_t + n_a] = instance.robot_task.T
+        d[:n_t, n_t:n_t + n_a] = instance.task_robot  # the way back, in its own direction
     # open routes: every arc into the dummy end (last node) costs 0, so it stays zero
     # a robot start is never entered from another node except as its own route end
     scaled = np.rint(d * _scale_for(float(d.max(initial=0.0)), n))

@@ -1547,7 +1547,15 @@ def certified_bound(instance: Instance, *, time_limit: float | None = 10.0, thre
         times the seeded minimum cuts each time, greedy growth to 600 tasks).
     max_cuts
         Cuts added per round (default ``max(50, N_t // 5)``).
+
+    Raises
+    ------
+    InputError
+        Naming ``travel_costs``, on an instance whose legs are not straight lines: the arcs
+        are found by geometric ball queries on the coordinates (``routing.lower_bound`` gives
+        a simpler bound there).
     """
+    instance.require_euclidean("the certified lower bound")
     t0 = time.perf_counter()
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     n = instance.n_tasks

@@ -181,7 +181,7 @@ class _Model:
         cost[: lay.x0] = instance.robot_task.ravel()
         cost[lay.x0: lay.e0] = instance.task_task.ravel()
         if lay.closed:
-            cost[lay.e0: lay.n_arcs] = instance.robot_task.T.ravel()
+            cost[lay.e0: lay.n_arcs] = instance.task_robot.ravel()  # its own direction
         upper = np.ones(lay.n_cols)
         upper[lay.x(np.arange(n_t), np.arange(n_t))] = 0.0
         if self.cap == 1:
@@ -528,12 +528,14 @@ class _Model:
 def _local_search(inst: Instance, routes: list[list[int]], deadline: float) -> list[list[int]]:
     """Relocate and 2-opt moves (first improvement) until none helps or time is up."""
     rt, tt, cap, closed = inst.robot_task, inst.task_task, inst.cap, inst.return_to_start
+    back = inst.task_robot
 
     def length(i: int, r: list[int]) -> float:
+        # the whole route priced again, so a reversal is priced right on asymmetric costs
         if not r:
             return 0.0
         s = rt[i, r[0]] + sum(tt[a, b] for a, b in itertools.pairwise(r))
-        return float(s + (rt[i, r[-1]] if closed else 0.0))
+        return float(s + (back[r[-1], i] if closed else 0.0))
 
     routes = [list(r) for r in routes]
     lens = [length(i, r) for i, r in enumerate(routes)]
@@ -901,7 +903,11 @@ def _scaled_run(instance: Instance, **kwargs: Any) -> Result:
     f = _objective_scale(instance)
     if f == 1.0:
         return _run(instance, **kwargs)
-    scaled = instance.with_(robots=instance.robots * f, tasks=instance.tasks * f)
+    if instance.is_euclidean:
+        scaled = instance.with_(robots=instance.robots * f, tasks=instance.tasks * f)
+    else:  # a rounding metric is not scaled by scaling coordinates; its matrix is, exactly
+        scaled = instance.with_(robots=instance.n_robots, tasks=instance.n_tasks,
+                                travel_costs=instance.full_costs() * f)
     res = _run(scaled, **kwargs)
     info = dict(res.info)
     for key in ("objective", "mip_dual_bound", "root_bound"):
@@ -979,6 +985,13 @@ def run_milp(instance: Instance, options: MilpOptions, *, seed: int = 0,
                        warm_start=warm_start, opts=options, mip=True)
 
 
+def _off_diagonal_min(tt: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Each column's smallest entry off the diagonal (``inf`` for one task)."""
+    d = np.array(tt, dtype=np.float64)
+    np.fill_diagonal(d, np.inf)
+    return d.min(axis=0, initial=np.inf)
+
+
 def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1) -> float:
     """A proven lower bound on the routing optimum, at any size: the LP relaxation of this
     formulation with its cut families, on a sparse arc set priced out over all arcs.
@@ -986,10 +999,19 @@ def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads:
     See :func:`.bound.certified_bound` (why the bound holds for the full arc set: the module
     docstring of :mod:`.bound`); the benchmarks use it for a gap column when the MILP is not
     run (the compare harness takes the bound of its warm-started, time-limited MILP instead).
+    On other travel costs (a metric, a matrix) it is the sum over tasks of the cheapest arc
+    into each, which every route set pays.
     """
     from mrta_opt.blocks.exact.bound import certified_bound
 
     if instance.n_tasks == 0:
         return 0.0
+    if not instance.is_euclidean:
+        # the sparse LP finds its arcs by geometric ball queries on the coordinates; on other
+        # travel costs the bound is the cheapest way into each task, which every route set
+        # pays (each task is entered exactly once, from a start or another task)
+        into = np.minimum(instance.robot_task.min(axis=0),
+                          _off_diagonal_min(instance.task_task))
+        return float(math.fsum(into.tolist()))
     lb = certified_bound(instance, time_limit=time_limit, threads=threads).bound
     return float(lb) if math.isfinite(lb) else 0.0
