@@ -401,3 +401,17 @@ def test_reversing_moves_are_off_on_asymmetric_costs_only() -> None:
     assert off[-1] == 0 and off[ls.MOVES.index("relocate")] == 1
     _, routes, info = _ls_run(sym, 0)
     assert info["final_cost"] == pytest.approx(evaluate(sym, routes).cost, rel=1e-9)
+
+
+def test_plots_say_travel_costs_from_matrix_and_need_coordinates() -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    from mrta_opt.core.plotting import plot_solution
+    from mrta_opt.core.solution import Solution
+    m = np.array([[0, 9, 9], [1, 0, 9], [1, 1, 0]], dtype=float)
+    inst = Instance([[0, 0]], [[1, 0], [2, 0]], travel_costs=m, name="m")
+    ax = plot_solution(inst, Solution([[0, 1]]))
+    assert ax.get_title() == "m: total cost 18.0 (travel costs from matrix)"
+    with pytest.raises(InputError) as e:
+        plot_solution(Instance(1, 2, travel_costs=m), Solution([[0, 1]]))
+    assert e.value.field == "travel_costs"

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.solution import Solution, evaluate
 
@@ -32,12 +33,22 @@ def plot_solution(instance: Instance, solution: Solution, ax: Any = None, *,
     ax
         A matplotlib Axes; a new figure when ``None``.
     title
-        Defaults to the instance name and the total cost.
+        Defaults to the instance name and the total cost; with a ``travel_costs`` matrix it
+        adds "travel costs from matrix" (the segments are straight, the costs are not), and
+        with another metric its name.
 
     Returns
     -------
     matplotlib.axes.Axes
+
+    Raises
+    ------
+    InputError
+        Naming ``travel_costs``, for an instance without coordinates (a matrix alone).
     """
+    if not instance.has_coordinates:
+        raise InputError("travel_costs", "is a matrix and the instance has no coordinates; a "
+                                         "plot needs robot and task positions")
     ax = _axes(ax)
     import matplotlib.pyplot as plt
 
@@ -57,6 +68,10 @@ def plot_solution(instance: Instance, solution: Solution, ax: Any = None, *,
     if title is None:
         ev = evaluate(instance, solution)
         title = f"{instance.name or 'instance'}: total cost {ev.cost:.1f}"
+        if instance.metric == "matrix":
+            title += " (travel costs from matrix)"
+        elif not instance.is_euclidean:
+            title += f" (travel costs: {instance.metric})"
     ax.set_title(title)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x")
