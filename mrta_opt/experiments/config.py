@@ -83,7 +83,9 @@ class RunConfig:
     ortools_time_limit
         Seconds of guided local search for ``ortools``.
     ga_time_cap
-        Seconds the non-clustering GA may take to reach the clustered GA's cost.
+        Seconds the non-clustering GA may take to reach the clustered GA's cost (120: within it
+        the calibrated GA reached the cost on every case 1-2 run of its calibration; where it
+        does not, the speedup is reported apart, as a lower bound).
     time_limits
         Seconds per method name, for any method (a user's heuristic, say); wins over the three
         limits above. A method in none of them gets its spec's ``default_time_limit``.
@@ -113,7 +115,7 @@ class RunConfig:
     instances: tuple[str, ...] = ()
     milp_time_limit: float = 60.0
     ortools_time_limit: float = 5.0
-    ga_time_cap: float = 10.0
+    ga_time_cap: float = 120.0
     time_limits: Mapping[str, float] = field(default_factory=dict)
     warm_started: tuple[str, ...] = ("milp",)
     ga_restart_after: int | None = 300

@@ -97,8 +97,8 @@ def speedup_table(df: pd.DataFrame) -> pd.DataFrame:
     ga = df[df["method"] == "ga"].set_index([where, "seed"])
     if cg.empty or ga.empty:
         return pd.DataFrame()
-    j = cg[["runtime_s", "cost"]].join(ga[["runtime_s", "cost"]], lsuffix="_clustered",
-                                         rsuffix="_ga", how="inner")
+    j = pd.merge(cg[["runtime_s", "cost"]], ga[["runtime_s", "cost"]], left_index=True,
+                 right_index=True, suffixes=("_clustered", "_ga"), how="inner")
     reached = ga["target_reached"] if "target_reached" in ga else pd.Series(np.nan, ga.index)
     j["reached"] = reached.reindex(j.index)
     ratio = _num(j["runtime_s_ga"]) / _num(j["runtime_s_clustered"])

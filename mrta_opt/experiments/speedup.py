@@ -36,11 +36,11 @@ def speedup_experiment(
     Both run in this process, one after the other, through :func:`mrta_opt.solve` (so
     both answers pass the independent check). The non-clustering GA stops when its best cost
     reaches the clustered GA's cost, or after ``cap_s`` seconds. ``params`` go to the clustered
-    GA, ``ga_params`` and ``restart_after`` to the non-clustering one (defaults
-    :data:`mrta_opt.methods.ga.NC_PARAMS` and restarts after 300 stagnant generations: without
-    them this GA stalls for good a few per cent above the clustered cost and never reaches the
-    target, so the experiment would only measure the cap; ``restart_after=None`` runs the plain
-    GA).
+    GA, ``ga_params`` and ``restart_after`` to the non-clustering one (defaults: ``ga``'s
+    calibrated parameters, ``mrta_opt/models/ga_nonclustered.json``, and restarts after 300
+    stagnant generations, beyond the paper: with them the calibrated GA reached the clustered
+    cost on every case 2 run of the calibration, without them on 2 of 3 (benchmarks/README.md);
+    ``restart_after=None`` runs the plain GA).
 
     Returns
     -------
