@@ -244,7 +244,11 @@ def _use_dask(stack: contextlib.ExitStack, address: str, method: str, n_jobs: in
     if "executor" in names:
         options["executor"] = client
     else:
-        options["ga_options"] = {**(options.get("ga_options") or {}), "executor": client}
+        ga = options.get("ga_options")
+        if ga is not None and not isinstance(ga, dict):
+            raise InputError("ga_options", f"is {ga!r:.60}; expected a mapping of clustered-ga "
+                                           "options")
+        options["ga_options"] = {**(ga or {}), "executor": client}
 
 
 def _solve(a: argparse.Namespace) -> int:

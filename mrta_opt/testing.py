@@ -252,7 +252,13 @@ def travel_costs(run: _Run) -> str:
     full = base.full_costs()
     skew = full * np.random.default_rng(7).uniform(1.0, 2.0, size=full.shape)
     np.fill_diagonal(skew, 0.0)
-    skewed = _like(base, travel_costs=skew, name="asymmetric-matrix")
+    # counts, not coordinates: a method that measured straight lines on the coordinates
+    # instead of reading the matrix could not run here unnoticed (it gets an InputError naming
+    # travel_costs, which is a refusal)
+    skewed = Instance(robots=base.n_robots, tasks=base.n_tasks, travel_costs=skew,
+                      max_tasks_per_robot=base.max_tasks_per_robot,
+                      return_to_start=base.return_to_start, name="asymmetric-matrix",
+                      attributes=dict(base.attributes), extra=base.extra)
     try:
         res = solve(skewed, run.name, seed=0, time_limit=run.time_limit)
     except InputError as e:

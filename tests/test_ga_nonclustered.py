@@ -242,3 +242,15 @@ def test_elite_too_small_to_fill_the_population_refused(case1):
         solve(case1, "ga", params={"population": 40, "crossover_rate": 0.2,
                                    "mutation_rate": 0.2}, elite=2)
     assert err.value.field == "elite"
+
+
+def test_a_partial_params_mapping_keeps_the_calibrated_defaults() -> None:
+    """``params={"population": 100}`` changes the population only: the other fields stay
+    NC_PARAMS' (the calibrated ones), not the clustered GA's defaults."""
+    from dataclasses import replace
+
+    from mrta_opt.methods.ga import NC_PARAMS, GAOptions
+
+    opts = GAOptions.parse("ga", {"params": {"population": 100}})
+    assert opts.params == replace(NC_PARAMS, population=100)
+    assert GAOptions.parse("ga", {}).params is None  # None: NC_PARAMS itself, at run time

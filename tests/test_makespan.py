@@ -241,3 +241,24 @@ def test_milp_makespan_on_an_asymmetric_matrix_matches_the_brute_force() -> None
     r = solve(inst, "milp")
     assert r.status.value == "optimal"
     assert r.cost == pytest.approx(objective_optimum(inst), rel=1e-9)
+
+
+def test_a_micro_scale_matrix_is_solved_in_scaled_units_and_proven_right() -> None:
+    """A matrix whose entries are near 1e-7 (HiGHS' absolute tolerances): the makespan model
+    scales the matrix by a power of two, as the min-sum one does, so its optimum and bound are
+    the brute force's and not an artefact of the tolerances."""
+    import numpy as np
+
+    from mrta_opt import solve
+    from tests._brute import objective_optimum
+
+    rng = np.random.default_rng(5)
+    m = rng.uniform(1.0, 9.0, size=(7, 7)) * 1e-7
+    np.fill_diagonal(m, 0.0)
+    inst = Instance(robots=2, tasks=5, travel_costs=m, objective="makespan",
+                    max_tasks_per_robot=3)
+    res = solve(inst, "milp", time_limit=60)
+    best = objective_optimum(inst)
+    assert res.status.value == "optimal"
+    assert res.cost == pytest.approx(best, rel=1e-9)
+    assert res.lower_bound <= best * (1 + 1e-9)

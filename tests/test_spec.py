@@ -155,3 +155,12 @@ def test_solve_help_lists_every_method_and_its_options() -> None:
     for name in available_methods():
         assert f"  {name}: " in out
     assert "solution_limit=None: a whole number >= 1, or none" in out
+
+
+def test_a_refusal_message_survives_an_installed_method_that_does_not_import(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Listing the methods that would fit must not fail on a broken installed one."""
+    monkeypatch.setattr(registry, "_entry_points", lambda: {"broken": "no_such_module:SPEC"})
+    monkeypatch.setattr(registry, "_module_exists", lambda target: True)
+    with pytest.raises(InputError, match="warm_start: is given, but method 'nearest'"):
+        solve(INST, "nearest", warm_start=solve(INST, "nearest").solution)

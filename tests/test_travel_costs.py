@@ -415,3 +415,16 @@ def test_plots_say_travel_costs_from_matrix_and_need_coordinates() -> None:
     with pytest.raises(InputError) as e:
         plot_solution(Instance(1, 2, travel_costs=m), Solution([[0, 1]]))
     assert e.value.field == "travel_costs"
+
+
+def test_an_atsp_diagonal_filler_is_read_as_zero(tmp_path: Path) -> None:
+    """Published ATSP files (br17, ftv*) put 9999 or 1e8 on the diagonal: it means nothing, so
+    it is read as 0 and the file loads, with the off-diagonal entries as given."""
+    m = _asym(1, 3, 3)
+    filled = m.copy()
+    np.fill_diagonal(filled, 9999)
+    body = "\n".join(" ".join(str(int(v)) for v in row) for row in filled)
+    p = tmp_path / "br.atsp"
+    p.write_text("NAME: br\nTYPE: ATSP\nDIMENSION: 4\nEDGE_WEIGHT_TYPE: EXPLICIT\n"
+                 f"EDGE_WEIGHT_FORMAT: FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\nEOF\n")
+    assert np.array_equal(read_instance(p).travel_costs, m)

@@ -476,6 +476,9 @@ def _tsplib_matrix(words: list[str], fmt: str, n: int, src: str) -> np.ndarray:
     m[rows, cols] = values
     if fmt != "FULL_MATRIX":
         m[cols, rows] = values
+    # the diagonal means nothing in TSPLIB, and the published ATSP files fill it with a large
+    # number (br17: 9999; ftv*: 100000000); a node to itself costs nothing here
+    np.fill_diagonal(m, 0.0)
     return m
 
 

@@ -140,31 +140,20 @@ def metric_block(metric: str, a: NDArray[np.float64], b: NDArray[np.float64]
 
 
 def metric_leg(metric: str, p: Any, q: Any) -> float:
-    """One leg's ``metric`` cost from point ``p`` to point ``q``, with plain :mod:`math`.
+    """One leg's ``metric`` cost from point ``p`` to point ``q``.
 
-    The same arithmetic as :func:`metric_block`, computed separately so that
-    :func:`~mrta_opt.core.solution.evaluate` does not trust the cached matrices.
+    ``euclidean`` and ``manhattan`` are computed here with plain :mod:`math`, apart from
+    :func:`metric_block`, so that :func:`~mrta_opt.core.solution.evaluate` does not trust the
+    cached matrices. The rounding metrics (``euc_2d``, ``ceil_2d``, ``att``, ``geo``) go through
+    :func:`metric_block` itself: numpy's and math's ``cos``, ``acos`` and ``hypot`` may differ in
+    the last bit, and a rounding or a truncation can turn that bit into a whole unit, so a
+    second implementation would disagree with the matrices every method optimises.
     """
     px, py, qx, qy = float(p[0]), float(p[1]), float(q[0]), float(q[1])
-    if metric == "geo":
-        def rad(x: float) -> float:
-            deg = float(math.trunc(x))
-            return _PI * (deg + 5.0 * (x - deg) / 3.0) / 180.0
-        q1 = math.cos(rad(py) - rad(qy))
-        q2 = math.cos(rad(px) - rad(qx))
-        q3 = math.cos(rad(px) + rad(qx))
-        arg = min(1.0, max(-1.0, 0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3)))
-        return float(math.trunc(_RRR * math.acos(arg) + 1.0))
+    if metric in ("euc_2d", "ceil_2d", "att", "geo"):
+        one = metric_block(metric, np.array([[px, py]]), np.array([[qx, qy]]))
+        return float(one[0, 0])
     dx, dy = qx - px, qy - py
     if metric == "manhattan":
         return abs(dx) + abs(dy)
-    if metric == "att":
-        r = math.sqrt((dx * dx + dy * dy) / 10.0)
-        t = math.floor(r + 0.5)
-        return float(t + 1 if t < r else t)
-    d = math.hypot(dx, dy)
-    if metric == "euc_2d":
-        return float(math.floor(d + 0.5))
-    if metric == "ceil_2d":
-        return float(math.ceil(d))
-    return d
+    return math.hypot(dx, dy)

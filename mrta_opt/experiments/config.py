@@ -32,12 +32,12 @@ DEFAULT_FIRE_METHODS = ("mmp", "clustered-mmp")
 #: What identifies one unit of work: (Table 1 case or instance name, seed, method).
 UnitKey = tuple[int | str, int, str]
 #: The files a folder given to ``--instances`` contributes: what ``read_instance`` reads.
-INSTANCE_SUFFIXES = (".json", ".tsp")
+INSTANCE_SUFFIXES = (".json", ".tsp", ".atsp", ".vrp")
 
 
 def find_instances(pattern: str | Path) -> tuple[str, ...]:
-    """The instance files ``pattern`` names: a file, a folder (its ``.json`` and ``.tsp``
-    files) or a glob (``my/*.json``, ``**`` allowed), sorted.
+    """The instance files ``pattern`` names: a file, a folder (its ``.json`` and TSPLIB
+    ``.tsp``, ``.atsp``, ``.vrp`` files) or a glob (``my/*.json``, ``**`` allowed), sorted.
 
     Raises
     ------
@@ -55,7 +55,8 @@ def find_instances(pattern: str | Path) -> tuple[str, ...]:
         found = [p for p in glob.glob(text, recursive=True) if Path(p).is_file()]
     if not found:
         raise InputError("instances", f"is {text!r}; no instance file matches (a file, a folder "
-                                      "of .json / .tsp files, or a glob such as 'my/*.json')")
+                                      "of .json / .tsp / .atsp / .vrp files, or a glob such "
+                                      "as 'my/*.json')")
     return tuple(sorted(found))
 
 

@@ -387,18 +387,32 @@ def write_figures(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out:
     return names
 
 
-def _of_sum(config: RunConfig) -> bool:
+def _objectives(config: RunConfig, df: pd.DataFrame) -> list[str]:
+    """The objectives the rows are of: the run's ``--objective``, else what the instance files
+    state (each row carries its instance's)."""
+    if config.objective is not None:
+        return [config.objective]
+    if "objective" in df and df["objective"].notna().any():
+        return sorted(str(o) for o in df["objective"].dropna().unique())
+    return ["sum"]
+
+
+def _of_sum(config: RunConfig, df: pd.DataFrame) -> bool:
     """Whether the run's costs are total lengths, the paper's objective (its tables and claims
     compare nothing else)."""
-    return config.objective in (None, "sum")
+    return _objectives(config, df) == ["sum"]
 
 
-def _objective_line(config: RunConfig) -> str:
-    if _of_sum(config):
+def _objective_line(config: RunConfig, df: pd.DataFrame) -> str:
+    objectives = _objectives(config, df)
+    if objectives == ["sum"]:
         return ("Objective: the total length (`sum`, the paper's); every cost, bound and gap "
                 "below is of it, and the makespan is reported beside it in `runs.csv`.")
     what = {"makespan": "the longest route", "sum+makespan": "total length + longest route"}
-    return (f"Objective: **{config.objective}** ({what.get(str(config.objective), '')}); every "
+    shown = ", ".join(f"**{o}** ({what.get(o, 'total length')})" for o in objectives)
+    source = ("the run's --objective says" if config.objective is not None
+              else "the instance files state")
+    return (f"Objective: {shown}, as {source}; every "
             "cost, bound and gap below is of it (the total length is the `length` column of "
             "`runs.csv`). The paper's tables and claims, of the total length, are left out; "
             "methods that do not optimise this objective refuse it and are not run.")
@@ -440,7 +454,7 @@ def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: 
         "",
         f"Made by `{command}` on {stamp}.",
         f"Machine: {machine}.",
-        _objective_line(config),
+        _objective_line(config, df),
         f"{where}, methods {', '.join(config.methods)}; MILP {config.milp_time_limit:g} s "
         "warm-started from the "
         f"best heuristic, OR-Tools {config.ortools_time_limit:g} s, non-clustering GA capped "
@@ -454,7 +468,7 @@ def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: 
         "cheapest solution any method found. The `assignment` method is the paper's eqs. 3-5 "
         "as written (no visiting order); its cost is the path length of that allocation.",
         "",
-        *(["## Claims of the paper", "", _md(tables["claims"])] if _of_sum(config) else []),
+        *(["## Claims of the paper", "", _md(tables["claims"])] if _of_sum(config, df) else []),
         f"## Optimality gap by {'instance' if files else 'case'} and method (%)",
         "",
         _md(tables["gap"], ".2f"),
@@ -463,7 +477,7 @@ def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: 
         _md(tables["speedup"], ".2f"),
     ]
     for name in ("table2_clustered_ga", "table3_ga", "table4_mmp_time", "table5_mmp_profit"):
-        if name in tables and _of_sum(config):
+        if name in tables and _of_sum(config, df):
             md += [f"## Paper {name.split('_')[0].replace('table', 'Table ')}: paper beside "
                    "ours", "", _md(tables[name]), ""]
     md += ["## Figures", ""]

@@ -57,14 +57,17 @@ PARALLEL_MIN_TASKS = 1000
 
 @dataclass(frozen=True)
 class GAParamsCheck:
-    """GA parameters: a :class:`~mrta_opt.blocks.ga.clustered.GAParams` or a mapping of its
-    fields (the command line's JSON object), made a ``GAParams`` once."""
+    """GA parameters: a :class:`~mrta_opt.blocks.ga.clustered.GAParams` or a mapping of some of
+    its fields (the command line's JSON object), the others from ``base`` (the method's own
+    defaults; ``None``: GAParams'), made a ``GAParams`` once."""
+
+    base: GAParams | None = None
 
     def describe(self) -> str:
         return "GAParams, or a mapping of its fields"
 
     def check(self, name: str, value: Any) -> GAParams:
-        return as_params(value)
+        return as_params(value, self.base)
 
 
 def _is_executor(value: Any) -> bool:

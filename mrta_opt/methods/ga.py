@@ -91,7 +91,7 @@ from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.status import Status
 from mrta_opt.core.validate import Interval, OrNone, Whole
-from mrta_opt.methods.clustered_ga import CRITERION, PARAMS
+from mrta_opt.methods.clustered_ga import CRITERION, GAParamsCheck
 from mrta_opt.methods.spec import MethodSpec
 
 __all__ = ["SPEC",
@@ -175,7 +175,9 @@ class GAOptions(Options):
 
     # option() returns a dataclasses.field, whatever ruff infers from the annotation
     params: GAParams | None = option(
-        None, PARAMS, "the GA's parameters (None: NC_PARAMS, this GA's own defaults)")
+        None, OrNone(GAParamsCheck(NC_PARAMS)),
+        "the GA's parameters (None: NC_PARAMS, this GA's calibrated defaults; a mapping "
+        "changes only the fields it names)")
     target: float | None = option(None, OrNone(Interval()),
                                   "stop once the best cost is at most this")
     stop: Criterion | None = option(
@@ -453,13 +455,14 @@ def solve_ga(
     warm_start
         A feasible solution placed in the initial population.
     params
-        :class:`~mrta_opt.blocks.ga.clustered.GAParams`, or a dict of its fields; default
-        :data:`NC_PARAMS`.
+        :class:`~mrta_opt.blocks.ga.clustered.GAParams`, or a dict of some of its fields (the
+        rest from :data:`NC_PARAMS`); default :data:`NC_PARAMS`.
     **options
         The rest of :class:`GAOptions`. ``target``: stop once the best cost is at most this;
         ``stop``: a criterion replacing the default (the calibrated polynomial in ``N_t``, which
         the target replaces when given);
-        ``max_iterations``, ``no_improvement``: added criteria; ``ca_probability`` (default 0.2):
+        ``max_iterations``, ``no_improvement``: added criteria; ``ca_probability`` (default the
+        calibrated one, 0.4):
         the chance that a crossover or mutation acts on ``CA`` rather than ``CT``;
         ``restart_after`` (default ``None``, the paper's GA): after this many generations without
         the current population improving, draw a fresh random population (the run's best is

@@ -152,6 +152,19 @@ def get_spec(name: str) -> MethodSpec:
     return spec
 
 
+def _methods_where(test: Callable[[MethodSpec], bool]) -> list[str]:
+    """The available methods whose spec passes ``test``, for a message: one that does not
+    import (an installed package's, say) is left out rather than raise instead."""
+    names = []
+    for name in available_methods():
+        try:
+            if test(get_spec(name)):
+                names.append(name)
+        except InputError:
+            continue
+    return names
+
+
 def get_method(name: str) -> MethodSpec:
     """Look a method up by name (the same as :func:`get_spec`)."""
     return get_spec(name)
@@ -251,12 +264,12 @@ def solve(
     spec = get_spec(method)
     opts = spec.parse_options(options)
     if instance.objective not in spec.objectives:
-        fit = [n for n in available_methods() if instance.objective in get_spec(n).objectives]
+        fit = _methods_where(lambda s: instance.objective in s.objectives)
         raise InputError("objective", f"is {instance.objective!r}, but method {method!r} "
                                       f"optimises only {list(spec.objectives)}; methods for "
                                       f"{instance.objective!r}: {fit}")
     if warm_start is not None and not spec.takes_warm_start:
-        takes = [n for n in available_methods() if get_spec(n).takes_warm_start]
+        takes = _methods_where(lambda s: s.takes_warm_start)
         raise InputError("warm_start", f"is given, but method {method!r} does not use one; "
                                        f"methods that do: {takes}")
     if warm_start is not None:

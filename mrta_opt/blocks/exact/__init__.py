@@ -1,13 +1,34 @@
-"""The exact baseline: the paper's eqs. 3-5 and the routing optimum, both solved by HiGHS.
+"""The exact baseline: the paper's eqs. 3-5 and the routing optimum, with proven bounds.
 
 ``assignment`` (:mod:`.assignment`, cvxpy) solves the paper's model as written; ``milp``
-(:mod:`.routing`, highspy with DFJ and rounded capacity cuts) gives the routing optimum and the
-proven bounds every gap in the toolkit is measured against; :func:`lower_bound` is its cheap
-LP bound. Cut separation is in :mod:`.separation`.
+(:mod:`.routing`: branch-and-cut in SCIP or HiGHS; :mod:`.makespan` under the makespan
+objectives) gives the optimum and the proven bounds every gap in the toolkit is measured
+against; :func:`lower_bound` is the cheap certified bound at any size. Cut separation is in
+:mod:`.separation`.
 """
 
+from __future__ import annotations
+
 from mrta_opt.blocks.exact.assignment import solve_assignment as solve_assignment
-from mrta_opt.blocks.exact.routing import lower_bound as lower_bound
 from mrta_opt.blocks.exact.routing import solve_milp as solve_milp
+from mrta_opt.core.instance import Instance
 
 __all__ = ["lower_bound", "solve_assignment", "solve_milp"]
+
+
+def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1
+                ) -> float:
+    """A proven lower bound on the instance's objective, at any size.
+
+    Under ``objective: sum`` the LP relaxation of the routing formulation with its cut
+    families (:func:`.routing.lower_bound`); under ``makespan`` and ``sum+makespan`` the bound
+    of :func:`.makespan.makespan_bound` (the farthest task, and the min-sum bound over ``N_a``),
+    so a gap computed from it is a gap of the objective the instance states.
+    """
+    if instance.objective == "sum":
+        from mrta_opt.blocks.exact.routing import lower_bound as sum_bound
+
+        return sum_bound(instance, time_limit=time_limit, threads=threads)
+    from mrta_opt.blocks.exact.makespan import makespan_bound
+
+    return makespan_bound(instance, time_limit=time_limit, threads=threads)

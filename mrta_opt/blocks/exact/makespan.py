@@ -438,11 +438,17 @@ def run_makespan_milp(instance: Instance, options: MilpOptions, *, seed: int = 0
     t0 = time.perf_counter()
     deadline = t0 + (time_limit if time_limit is not None else math.inf)
     threads = options.thread_count(n_jobs)
-    # solved in power-of-two units like the min-sum model (exact; see _highs.unit_scale)
-    # (only straight-line costs scale with the coordinates: a matrix or a rounded metric not)
-    f = unit_scale(instance) if instance.is_euclidean else 1.0
-    inst = instance if f == 1.0 else instance.with_(robots=instance.robots * f,
-                                                    tasks=instance.tasks * f)
+    # solved in power-of-two units like the min-sum model (exact; see _highs.unit_scale):
+    # straight-line costs scale with the coordinates; a matrix or a rounded metric does not,
+    # so its matrix is scaled instead (as routing._scaled_run does)
+    f = unit_scale(instance)
+    if f == 1.0:
+        inst = instance
+    elif instance.is_euclidean:
+        inst = instance.with_(robots=instance.robots * f, tasks=instance.tasks * f)
+    else:
+        inst = instance.with_(robots=instance.n_robots, tasks=instance.n_tasks,
+                              travel_costs=instance.full_costs() * f)
 
     def objective(routes: list[list[int]]) -> float:
         lens = route_lengths(inst, routes)

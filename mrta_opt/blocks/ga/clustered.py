@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numba
@@ -115,8 +115,9 @@ class GAParams:
         return self.mutation_weights[0] / s, self.mutation_weights[1] / s
 
 
-def as_params(value: Any) -> GAParams:
-    """``value`` as :class:`GAParams`: ``None`` (defaults), an instance, or a dict of its fields.
+def as_params(value: Any, base: GAParams | None = None) -> GAParams:
+    """``value`` as :class:`GAParams`: ``None`` (``base``, else the defaults), an instance, or a
+    dict of some of its fields, the rest taken from ``base`` (else the defaults).
 
     Raises
     ------
@@ -124,12 +125,12 @@ def as_params(value: Any) -> GAParams:
         On an unknown field (``params``) or a bad value (that field).
     """
     if value is None:
-        return GAParams()
+        return base if base is not None else GAParams()
     if isinstance(value, GAParams):
         return value
     if isinstance(value, Mapping):
         try:
-            return GAParams(**value)
+            return replace(base, **value) if base is not None else GAParams(**value)
         except TypeError as exc:
             raise InputError("params", f"is {dict(value)!r:.80}: {exc}") from None
     raise InputError("params", f"is {value!r:.60}; expected GAParams or a dict of its fields")
