@@ -87,6 +87,20 @@ class _Run:
         except Exception as e:  # the contract says what failed, whatever the method raised
             raise self.fail(clause, instance, f"solve raised {type(e).__name__}: {e}") from e
 
+    def solve_or_refusal(self, clause: str, instance: Instance, field: str
+                         ) -> Result | InputError:
+        """``solve`` where refusing is allowed: the result, or the InputError when it names
+        ``field``; refusing naming another field, or any other error, is the clause's failure."""
+        try:
+            return solve(instance, self.name, seed=0, time_limit=self.time_limit)
+        except InputError as e:
+            if e.field != field:
+                raise self.fail(clause, instance, f"refused naming {e.field!r}, not {field}: "
+                                                  f"{e}") from e
+            return e
+        except Exception as e:
+            raise self.fail(clause, instance, f"solve raised {type(e).__name__}: {e}") from e
+
     def instance(self, n_tasks: int, n_robots: int, seed: int, *, cap: int | None,
                  closed: bool = False) -> Instance:
         """A uniform instance, or a fire instance of the same geometry for a fire method."""
@@ -259,15 +273,9 @@ def travel_costs(run: _Run) -> str:
                       max_tasks_per_robot=base.max_tasks_per_robot,
                       return_to_start=base.return_to_start, name="asymmetric-matrix",
                       attributes=dict(base.attributes), extra=base.extra)
-    try:
-        res = solve(skewed, run.name, seed=0, time_limit=run.time_limit)
-    except InputError as e:
-        if e.field != "travel_costs":
-            raise run.fail("travel_costs", skewed, f"refused naming {e.field!r}, not "
-                                                   f"travel_costs: {e}") from e
-        return f"not applicable: refuses a travel_costs matrix ({e})"
-    except Exception as e:
-        raise run.fail("travel_costs", skewed, f"solve raised {type(e).__name__}: {e}") from e
+    res = run.solve_or_refusal("travel_costs", skewed, "travel_costs")
+    if isinstance(res, InputError):
+        return f"not applicable: refuses a travel_costs matrix ({res})"
     _check_feasible(run, "travel_costs", skewed, res)
     if run.spec.reproducible:
         same = _like(base, travel_costs=full, name="euclidean-as-matrix")
@@ -285,19 +293,13 @@ def objective(run: _Run) -> str:
     refused: list[str] = []
     for name, weight in (("makespan", 1.0), ("sum+makespan", 0.5)):
         inst = run.instance(7, 2, 5, cap=4).with_(objective=name, makespan_weight=weight)
-        try:
-            res = solve(inst, run.name, seed=0, time_limit=run.time_limit)
-        except InputError as e:
-            if e.field != "objective":
-                raise run.fail("objective", inst, f"refused naming {e.field!r}, not "
-                                                  f"objective: {e}") from e
+        res = run.solve_or_refusal("objective", inst, "objective")
+        if isinstance(res, InputError):
             if name in run.spec.objectives:
                 raise run.fail("objective", inst, f"refused {name!r}, which its spec lists "
-                                                  f"as optimised: {e}") from e
+                                                  f"as optimised: {res}") from res
             refused.append(name)
             continue
-        except Exception as e:
-            raise run.fail("objective", inst, f"solve raised {type(e).__name__}: {e}") from e
         _check_feasible(run, "objective", inst, res)
         if res.length is None or res.makespan is None or res.cost is None:
             raise run.fail("objective", inst, f"length {res.length}, makespan {res.makespan}: "

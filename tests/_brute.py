@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -51,32 +52,10 @@ def route_optimum(inst: Instance, robot: int, tasks: tuple[int, ...]) -> float:
     return best
 
 
-def routing_optimum(inst: Instance) -> float:
-    """Minimum total cost over all feasible route sets (tiny instances only)."""
-    n_a, n_t, cap = inst.n_robots, inst.n_tasks, inst.cap
-    cache: dict[tuple[int, tuple[int, ...]], float] = {}
-    best = math.inf
-    for owner in itertools.product(range(n_a), repeat=n_t):
-        counts = np.bincount(owner, minlength=n_a)
-        if counts.max() > cap:
-            continue
-        total = 0.0
-        for i in range(n_a):
-            key = (i, tuple(t for t in range(n_t) if owner[t] == i))
-            if key not in cache:
-                cache[key] = route_optimum(inst, *key)
-            total += cache[key]
-        best = min(best, total)
-    return best
-
-
-def objective_optimum(inst: Instance) -> float:
-    """Minimum of the instance's objective (``inst.objective``: sum, makespan or sum+makespan)
-    over all feasible route sets, by the same enumeration (tiny instances only).
-
-    Each robot's route over its task set is the shortest one, which is optimal for every
-    objective here: each is non-decreasing in every route's length.
-    """
+def _best_over_owners(inst: Instance, route: Callable[[Instance, int, tuple[int, ...]], float],
+                      value: Callable[[list[float]], float]) -> float:
+    """The least ``value(route lengths)`` over every assignment of tasks to robots within the
+    cap, each robot's length ``route(inst, robot, its tasks)`` (cached per task set)."""
     n_a, n_t, cap = inst.n_robots, inst.n_tasks, inst.cap
     cache: dict[tuple[int, tuple[int, ...]], float] = {}
     best = math.inf
@@ -88,10 +67,34 @@ def objective_optimum(inst: Instance) -> float:
         for i in range(n_a):
             key = (i, tuple(t for t in range(n_t) if owner[t] == i))
             if key not in cache:
-                cache[key] = _priced_optimum(inst, *key)
+                cache[key] = route(inst, *key)
             lengths.append(cache[key])
-        best = min(best, inst.objective_value(math.fsum(lengths), max(lengths, default=0.0)))
+        best = min(best, value(lengths))
     return best
+
+
+def _sum_in_order(lengths: list[float]) -> float:
+    total = 0.0
+    for v in lengths:
+        total += v
+    return total
+
+
+def routing_optimum(inst: Instance) -> float:
+    """Minimum total cost over all feasible route sets (tiny instances only)."""
+    return _best_over_owners(inst, route_optimum, _sum_in_order)
+
+
+def objective_optimum(inst: Instance) -> float:
+    """Minimum of the instance's objective (``inst.objective``: sum, makespan or sum+makespan)
+    over all feasible route sets, by the same enumeration (tiny instances only).
+
+    Each robot's route over its task set is the shortest one, which is optimal for every
+    objective here: each is non-decreasing in every route's length.
+    """
+    return _best_over_owners(
+        inst, _priced_optimum,
+        lambda lengths: inst.objective_value(math.fsum(lengths), max(lengths, default=0.0)))
 
 
 def _priced_optimum(inst: Instance, robot: int, tasks: tuple[int, ...]) -> float:

@@ -21,14 +21,14 @@ from numpy.typing import NDArray
 
 from mrta_opt.core.instance import Instance
 
-__all__ = ["balanced_greedy", "improve_minmax", "iterated_minmax", "route_lengths",
+__all__ = ["balanced_greedy", "closing_legs", "improve_minmax", "iterated_minmax", "route_lengths",
            "shortest_order"]
 
 _EPS = 1e-9  # relative: a move must gain more than rounding to be taken
 _RECORD = 0.03  # iterated_minmax walks on rounds within 3% of the best objective
 
 
-def _closing(instance: Instance) -> NDArray[np.float64]:
+def closing_legs(instance: Instance) -> NDArray[np.float64]:
     """Cost from task ``j`` back to robot ``i``'s start, ``(N_a, N_t)``: the closing legs."""
     # task_robot is (N_t, N_a), each leg priced in its own direction (asymmetric costs)
     return np.asarray(instance.task_robot).T
@@ -37,7 +37,7 @@ def _closing(instance: Instance) -> NDArray[np.float64]:
 def route_lengths(instance: Instance, routes: Sequence[Sequence[int]]) -> list[float]:
     """Each robot's route length from the cost matrices."""
     c, d = instance.robot_task, instance.task_task
-    back = _closing(instance) if instance.return_to_start else None
+    back = closing_legs(instance) if instance.return_to_start else None
     out = []
     for i, r in enumerate(routes):
         if not r:
@@ -76,7 +76,7 @@ def shortest_order(instance: Instance, robot: int, tasks: Sequence[int]) -> list
                 parent[s | 1 << j, j] = i
     end = dp[(1 << m) - 1].copy()
     if instance.return_to_start:
-        end += _closing(instance)[robot, t]
+        end += closing_legs(instance)[robot, t]
     j, s = int(np.argmin(end)), (1 << m) - 1
     order = []
     while j >= 0:
@@ -95,7 +95,7 @@ def balanced_greedy(instance: Instance) -> list[list[int]]:
     """
     n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
     c, d = instance.robot_task, instance.task_task
-    back = _closing(instance) if instance.return_to_start else None
+    back = closing_legs(instance) if instance.return_to_start else None
     routes: list[list[int]] = [[] for _ in range(n_a)]
     open_len = np.zeros(n_a)  # each route's length without its closing leg
     left = np.ones(n_t, dtype=bool)
@@ -127,7 +127,7 @@ class _Search:
     def __init__(self, instance: Instance, routes: Sequence[Sequence[int]]) -> None:
         self.inst = instance
         self.c, self.d = instance.robot_task, instance.task_task
-        self.back = _closing(instance) if instance.return_to_start else None
+        self.back = closing_legs(instance) if instance.return_to_start else None
         self.routes = [list(r) for r in routes]
         self.len = route_lengths(instance, self.routes)
 

@@ -174,8 +174,9 @@ def _check_path(path: Any, field: str = "file") -> None:
         raise InputError(field, f"is {path!r:.60}; expected a file path")
 
 
-def read_json(path: str | os.PathLike[str]) -> Any:
-    """Read a strict JSON file (UTF-8, no NaN/Infinity); errors name the file."""
+def _read_text(path: str | os.PathLike[str]) -> tuple[str, str]:
+    """A file's UTF-8 text and its name; a missing, unreadable, empty or non-UTF-8 file is an
+    InputError naming it (a folder named x.tsp and no permission included)."""
     _check_path(path)
     src = str(path)
     try:
@@ -185,10 +186,15 @@ def read_json(path: str | os.PathLike[str]) -> Any:
     if not data.strip():
         raise InputError("file", "is empty", src)
     try:
-        text = data.decode("utf-8")
+        return data.decode("utf-8"), src
     except UnicodeDecodeError as e:
         raise InputError("file", f"is not UTF-8 (byte {data[e.start]:#04x} at {e.start})",
                          src) from None
+
+
+def read_json(path: str | os.PathLike[str]) -> Any:
+    """Read a strict JSON file (UTF-8, no NaN/Infinity); errors name the file."""
+    text, src = _read_text(path)
     try:
         return json.loads(text, parse_constant=_reject_constant)
     except ValueError as e:
@@ -512,18 +518,7 @@ def read_tsplib(
     max_tasks_per_robot, return_to_start
         As in :class:`Instance`.
     """
-    _check_path(path)
-    src = str(path)
-    try:
-        data = Path(path).read_bytes()
-    except OSError as e:  # no such file, a folder named x.tsp, no permission
-        raise InputError("file", f"cannot be read ({e.strerror})", src) from None
-    if not data.strip():
-        raise InputError("file", "is empty", src)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise InputError("file", f"is not UTF-8 (byte at {e.start})", src) from None
+    text, src = _read_text(path)
     header, sections = _tsplib_parts(text, src)
     dim: int | None = None
     if "DIMENSION" in header:

@@ -126,8 +126,6 @@ def _chunks(items: list[Any], n: int) -> list[list[Any]]:
     return [items[i : i + size] for i in range(0, len(items), size)]
 
 
-
-
 def _executor_workers(executor: Any) -> int:
     """Workers behind an executor, where it says (concurrent.futures, dask), else 1."""
     n = getattr(executor, "_max_workers", None)

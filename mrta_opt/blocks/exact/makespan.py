@@ -67,7 +67,12 @@ from numpy.typing import NDArray
 
 from mrta_opt.blocks.exact._highs import new_highs, threads_for, unit_scale
 from mrta_opt.blocks.exact.options import MilpOptions
-from mrta_opt.blocks.minmax import balanced_greedy, iterated_minmax, route_lengths
+from mrta_opt.blocks.minmax import (
+    balanced_greedy,
+    closing_legs,
+    iterated_minmax,
+    route_lengths,
+)
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.memory import check_fits
@@ -89,10 +94,6 @@ _SUM_ONLY = ("engine", "flow_every", "scip_params", "start_priority", "interrupt
              "root_rounds", "flow", "ils_rounds")
 
 
-def _closing(instance: Instance) -> NDArray[np.float64]:
-    return np.asarray(instance.task_robot).T  # the way back, in its own direction
-
-
 def _farthest_task(instance: Instance) -> float:
     """``max_j min_r`` of the shortest walk from robot ``r``'s start through task ``j`` (and
     back, when closed): every route set has a route at least this long."""
@@ -111,7 +112,7 @@ def _walks(instance: Instance) -> NDArray[np.float64]:
         d = np.minimum(d, d[:, k:k + 1] + d[k:k + 1, :])
     out = np.min(instance.robot_task[:, :, None] + d[None, :, :], axis=1)  # start -> j
     if instance.return_to_start:
-        back = _closing(instance)  # (N_a, N_t): j -> start
+        back = closing_legs(instance)  # (N_a, N_t): j -> start
         home = np.min(d[None, :, :] + back[:, None, :], axis=2)
         out = out + home
     return np.asarray(out, dtype=np.float64)
@@ -138,7 +139,7 @@ def makespan_bound(instance: Instance, *, sum_bound: float | None = None,
 
 def _groups(instance: Instance) -> list[list[int]]:
     """Robots whose cost rows are equal (the same start): interchangeable."""
-    c, back = instance.robot_task, _closing(instance)
+    c, back = instance.robot_task, closing_legs(instance)
     groups: dict[bytes, list[int]] = {}
     for r in range(instance.n_robots):
         key = c[r].tobytes() + (back[r].tobytes() if instance.return_to_start else b"")
@@ -176,7 +177,7 @@ def _build(instance: Instance, t_low: float, t_high: float, sum_low: float = 0.0
 
     n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
     c, d = instance.robot_task, instance.task_task
-    back = _closing(instance) if instance.return_to_start else np.zeros((n_a, n_t))
+    back = closing_legs(instance) if instance.return_to_start else np.zeros((n_a, n_t))
     col = _Cols(n_a, n_t)
     w = instance.makespan_weight if instance.objective == "sum+makespan" else 0.0
     per_sum = 1.0 if instance.objective == "sum+makespan" else 0.0
@@ -333,7 +334,7 @@ def _subset_lengths(instance: Instance, r: int, pop: NDArray[np.int64]) -> NDArr
             grown = m | bits[j]
             dp[grown, j] = np.minimum(dp[grown, j], (dp[m] + d[:, j][None, :]).min(axis=1))
     if instance.return_to_start:
-        dp += _closing(instance)[r][None, :]
+        dp += closing_legs(instance)[r][None, :]
     out = dp.min(axis=1)
     out[0] = 0.0
     out[pop > cap] = np.inf
@@ -351,7 +352,7 @@ def _partition_model(instance: Instance, t_high: float, sum_low: float,
     cols: list[tuple[int, int]] = []
     lens: list[float] = []
     done: dict[bytes, tuple[NDArray[np.int64], NDArray[np.float64]]] = {}
-    back = _closing(instance)
+    back = closing_legs(instance)
     for r in range(n_a):
         key = instance.robot_task[r].tobytes() + (
             back[r].tobytes() if instance.return_to_start else b"")
