@@ -12,9 +12,10 @@ import mrta_opt.blocks.cluster as cluster
 from mrta_opt import InputError, Instance, uniform
 from mrta_opt.blocks.assign import matrix_cluster_costs, robot_cluster_costs
 from mrta_opt.blocks.cluster import partition, partition_from
-from mrta_opt.blocks.decompose import DECOMPOSITIONS, decompose
+from mrta_opt.blocks.decompose import BEST_OF, DECOMPOSITIONS, decompose
 from mrta_opt.blocks.imitation.scenario import fire_instance
 from mrta_opt.blocks.medoids import kmedoids, seed_medoids_at
+from mrta_opt.blocks.tours import estimate_routes, improved_estimate
 from mrta_opt.cli import main
 from mrta_opt.methods.registry import solve
 
@@ -38,7 +39,8 @@ def _check_valid(inst: Instance, d) -> None:
 
 def test_the_names():
     """kmeans first (the paper's and every clustered method's default), then the others."""
-    assert DECOMPOSITIONS == ("kmeans", "robots", "kmedoids")
+    assert DECOMPOSITIONS == ("kmeans", "robots", "kmedoids", "best")
+    assert BEST_OF == ("kmeans", "robots")
 
 
 @pytest.mark.parametrize("method", DECOMPOSITIONS)
@@ -200,3 +202,104 @@ def test_robot_cluster_costs_at_scale_agree_with_hypot(monkeypatch):
     monkeypatch.setattr(assign, "_HYPOT_PAIRS", 0)
     np.testing.assert_allclose(robot_cluster_costs(inst.robots, inst.tasks, labels, 12), exact,
                                rtol=1e-13)
+
+
+def _two_towns() -> Instance:
+    """Two dense towns 1,000 apart with 100 tasks each, 8 robots in one and 2 in the other,
+    a cap of 60: k-means cuts each town into 5 clusters, so 3 robots must cross; clusters
+    grown from the robots keep every robot at home."""
+    rng = np.random.default_rng(0)
+    towns = np.array([[0.0, 0.0], [1000.0, 0.0]])
+    tasks = np.vstack([c + rng.normal(0, 10, (100, 2)) for c in towns])
+    robots = np.vstack([towns[0] + rng.normal(0, 10, (8, 2)), towns[1] + rng.normal(0, 10, (2, 2))])
+    return Instance(robots, tasks, max_tasks_per_robot=60)
+
+
+def _check_best(inst: Instance, seed: int = 0, **kw) -> str:
+    """``best`` is exactly the kmeans or the robots decomposition, the one whose estimate
+    (computed here through the public helper) is lower, kmeans on a tie; returns its name."""
+    ests = {}
+    decs = {}
+    for m in BEST_OF:
+        decs[m] = decompose(inst, seed, method=m, **kw)
+        ests[m] = improved_estimate(inst, decs[m].tasks_of_robot, seed).cost
+    want = "robots" if ests["robots"] < ests["kmeans"] else "kmeans"
+    b = decompose(inst, seed, method="best", **kw)
+    assert b.chosen == want
+    assert b.estimates == pytest.approx(ests, rel=1e-12)
+    assert np.array_equal(b.labels, decs[want].labels)
+    assert np.array_equal(b.cluster_of_robot, decs[want].cluster_of_robot)
+    assert all(np.array_equal(x, y) for x, y in zip(b.tasks_of_robot, decs[want].tasks_of_robot,
+                                                    strict=True))
+    assert b.estimating_s > 0 and b.clustering_s >= b.estimating_s
+    again = decompose(inst, seed, method="best", **kw)
+    assert again.chosen == b.chosen and np.array_equal(again.labels, b.labels)
+    assert np.array_equal(again.cluster_of_robot, b.cluster_of_robot)
+    return want
+
+
+def test_best_picks_robots_where_kmeans_sends_robots_across():
+    inst = _two_towns()
+    assert _check_best(inst) == "robots"
+    d = decompose(inst, 0, method="best")
+    assert d.estimates["robots"] < 0.8 * d.estimates["kmeans"]  # 3 crossings of ~1,000 saved
+
+
+def test_best_picks_kmeans_where_its_estimate_is_lower():
+    """uniform(60, 6, seed=1): kmeans' routes are estimated about 2% cheaper."""
+    assert _check_best(uniform(60, 6, seed=1)) == "kmeans"
+
+
+@pytest.mark.parametrize("make", [
+    lambda: uniform(120, 8, seed=4),
+    lambda: uniform(120, 8, seed=4, objective="makespan"),
+    lambda: uniform(90, 6, seed=2, return_to_start=True, objective="sum+makespan",
+                    makespan_weight=3.0),
+    lambda: _as_matrix(uniform(80, 6, seed=5)),
+    lambda: uniform(5, 8, seed=0),
+], ids=["sum", "makespan", "closed-sum+makespan", "matrix", "more-robots"])
+def test_best_is_the_decomposition_with_the_lower_estimate(make):
+    _check_best(make(), seed=3)
+
+
+def test_best_takes_n_clusters_and_n_init():
+    inst = uniform(40, 6, seed=7)
+    _check_best(inst, seed=1, n_clusters=4, n_init=2)
+
+
+def test_improved_estimate_keeps_the_partition_and_prices_the_objective():
+    """The descent moves tasks within their routes only and never lengthens one; the cost is
+    the instance's objective on the routes' lengths, which are the routes' evaluated lengths."""
+    from mrta_opt import Solution, evaluate
+
+    for inst in (uniform(150, 7, seed=0), uniform(150, 7, seed=0, objective="makespan"),
+                 uniform(150, 7, seed=0, return_to_start=True)):
+        d = decompose(inst, 0)
+        _, nn = estimate_routes(inst, d.tasks_of_robot)
+        e = improved_estimate(inst, d.tasks_of_robot, 0)
+        for r, ts in zip(e.routes, d.tasks_of_robot, strict=True):
+            assert sorted(r) == ts.tolist()
+        assert (e.lengths <= nn + 1e-9).all() and e.lengths.sum() < nn.sum()
+        assert e.nearest_cost == pytest.approx(inst.objective_value(nn.sum(), nn.max()))
+        assert e.cost == pytest.approx(inst.objective_value(e.lengths.sum(), e.lengths.max()))
+        assert evaluate(inst, Solution([list(r) for r in e.routes])).cost == pytest.approx(
+            e.cost, rel=1e-12)
+
+
+def test_balance_still_exports_the_nearest_neighbour_estimate():
+    from mrta_opt.blocks import balance, tours
+
+    assert balance.estimate_routes is tours.estimate_routes
+
+
+def test_clustered_ga_reports_the_chosen_decomposition():
+    """clustered-ga serves best's clusters and says which they are and what was estimated."""
+    inst = _two_towns()
+    r = solve(inst, "clustered-ga", seed=0, decomposition="best", max_iterations=5)
+    d = decompose(inst, 0, method="best")
+    assert [sorted(x) for x in r.solution.routes] == [t.tolist() for t in d.tasks_of_robot]
+    assert r.info["decomposition"] == "robots"
+    assert r.info["decomposition_estimates"] == pytest.approx(d.estimates, rel=1e-12)
+    assert r.info["decomposition_estimate_s"] > 0
+    plain = solve(inst, "clustered-ga", seed=0, max_iterations=5)
+    assert plain.info["decomposition"] == "kmeans" and "decomposition_estimates" not in plain.info

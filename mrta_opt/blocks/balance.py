@@ -9,7 +9,8 @@ estimated longest:
 
 1. Each robot's route is estimated by a nearest-neighbour tour from its start over its
    cluster (closed when routes return), priced from the instance's travel costs (any metric, a
-   matrix; legs read in the direction travelled).
+   matrix; legs read in the direction travelled): :func:`mrta_opt.blocks.tours.estimate_routes`,
+   re-exported here.
 2. The robot ``r`` with the longest estimate offers each of its tasks ``t`` to the robots owning
    one of ``t``'s ``neighbours`` nearest tasks (boundary tasks: a task whose neighbours are all
    ``r``'s own offers to no one), among those below the cap. Taking ``t`` out of ``r``'s tour
@@ -38,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mrta_opt.blocks.decompose import Decomposition
+from mrta_opt.blocks.tours import _block, estimate_routes, route_length
 from mrta_opt.core.instance import Instance
 
 __all__ = ["BalanceInfo", "balance", "estimate_routes"]
@@ -68,62 +70,6 @@ class BalanceInfo:
     makespan_after: float
     seconds: float
     tours: tuple[NDArray[np.int64], ...] = field(default=(), repr=False)
-
-
-def _tour_length(d: NDArray[np.float64], closed: bool) -> float:
-    """Length of the tour ``0, 1, ..., m`` on the local matrix ``d`` (node 0 the start)."""
-    m = d.shape[0] - 1
-    if m == 0:
-        return 0.0
-    total = float(d[np.arange(m), np.arange(1, m + 1)].sum())
-    return total + float(d[m, 0]) if closed else total
-
-
-def _block(instance: Instance, src: NDArray[np.int64],
-           dst: NDArray[np.int64]) -> NDArray[np.float64]:
-    """``[i, j]``: the cost from node ``src[i]`` to node ``dst[j]`` (starts, then tasks): a
-    small block at a time, no ``N x N`` array for a metric instance."""
-    return instance.leg_costs(src[:, None], dst[None, :])
-
-
-def _route_length(instance: Instance, robot: int, tour: NDArray[np.int64],
-                  closed: bool) -> float:
-    """Length of ``robot``'s route visiting ``tour`` (task indices) in order."""
-    nodes = np.concatenate(([robot], instance.n_robots + tour)).astype(np.int64)
-    return _tour_length(_block(instance, nodes, nodes), closed)
-
-
-def _nearest_neighbour(d: NDArray[np.float64]) -> NDArray[np.int64]:
-    """Visiting order (local task indices ``0..m-1``) of the nearest-neighbour tour from node 0."""
-    m = d.shape[0] - 1
-    left = np.ones(m + 1, dtype=bool)
-    left[0] = False
-    order = np.empty(m, dtype=np.int64)
-    cur = 0
-    for k in range(m):
-        row = np.where(left, d[cur], np.inf)
-        cur = int(np.argmin(row))
-        order[k] = cur - 1
-        left[cur] = False
-    return order
-
-
-def estimate_routes(instance: Instance, tasks_of_robot: tuple[NDArray[np.int64], ...]
-                    ) -> tuple[list[NDArray[np.int64]], NDArray[np.float64]]:
-    """Nearest-neighbour tours from each robot's start over its tasks, and their lengths."""
-    n_a = instance.n_robots
-    tours: list[NDArray[np.int64]] = []
-    lengths = np.zeros(n_a)
-    for i, ts in enumerate(tasks_of_robot):
-        ts = np.asarray(ts, dtype=np.int64)
-        nodes = np.concatenate(([i], n_a + ts)).astype(np.int64)
-        d = _block(instance, nodes, nodes)
-        order = _nearest_neighbour(d)
-        tour = ts[order]
-        tours.append(tour)
-        idx = np.concatenate(([0], order + 1))
-        lengths[i] = _tour_length(d[np.ix_(idx, idx)], instance.return_to_start)
-    return tours, lengths
 
 
 def _neighbours(instance: Instance, tasks: NDArray[np.int64], k: int,
@@ -200,7 +146,7 @@ def balance(instance: Instance, dec: Decomposition, *, max_moves: int | None = N
         tours, lengths = estimate_routes(instance, dec.tasks_of_robot)
     else:
         tours = [np.asarray(t, dtype=np.int64) for t in tours]
-        lengths = np.array([_route_length(instance, i, t, closed) for i, t in enumerate(tours)])
+        lengths = np.array([route_length(instance, i, t) for i, t in enumerate(tours)])
     before = float(lengths.max(initial=0.0))
     if instance.objective == "sum" or instance.n_tasks == 0:
         return dec, BalanceInfo(0, before, before, time.perf_counter() - t0, tuple(tours))
@@ -273,7 +219,7 @@ def balance(instance: Instance, dec: Decomposition, *, max_moves: int | None = N
         tours[r] = np.delete(tour, at)
         # the new lengths summed afresh, so no rounding drifts through many moves
         for i in (r, to):
-            lengths[i] = _route_length(instance, i, tours[i], closed)
+            lengths[i] = route_length(instance, i, tours[i])
         owner[t] = to
         moves += 1
     labels = dec.labels.copy()

@@ -8,20 +8,24 @@ each cluster's nearest task (:func:`mrta_opt.blocks.assign.robot_cluster_costs`)
 the same partition (the paper: "clustering time and assigning time are identical to GA with
 clustering"). The ``decomposition`` option of ``clustered-ga``, ``clustered-ls`` and
 ``clustered-mmp`` picks another of :data:`DECOMPOSITIONS`: ``robots`` (clusters grown from the
-robots' starts, for layouts whose tasks and robots are unevenly dense) or ``kmedoids`` (on the
-travel costs, what an instance without coordinates gets).
+robots' starts, for layouts whose tasks and robots are unevenly dense), ``kmedoids`` (on the
+travel costs, what an instance without coordinates gets) or ``best`` (both ``kmeans`` and
+``robots``, keeping the one whose routes are estimated cheaper by
+:func:`mrta_opt.blocks.tours.improved_estimate`; it costs both clusterings and the two
+estimates).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from mrta_opt.blocks.assign import assign_robots, matrix_cluster_costs, robot_cluster_costs
 from mrta_opt.blocks.cluster import partition, partition_from
+from mrta_opt.blocks.tours import improved_estimate
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 
@@ -42,7 +46,16 @@ class Decomposition:
     tasks_of_robot
         Per robot, the indices of its cluster's tasks, ascending (empty for a robot without one).
     clustering_s, assigning_s
-        Seconds spent in each stage.
+        Seconds spent in each stage; for ``best``, both decompositions' stages, the clustering
+        including the estimates.
+    chosen
+        The decomposition these clusters are: the method asked for, or, for ``best``,
+        ``kmeans`` or ``robots``.
+    estimates
+        For ``best``: the estimated cost of each of ``kmeans`` and ``robots``
+        (:func:`mrta_opt.blocks.tours.improved_estimate`); empty otherwise.
+    estimating_s
+        Seconds of those estimates (0 otherwise).
     """
 
     labels: NDArray[np.int64]
@@ -50,6 +63,9 @@ class Decomposition:
     tasks_of_robot: tuple[NDArray[np.int64], ...]
     clustering_s: float
     assigning_s: float
+    chosen: str = "kmeans"
+    estimates: dict[str, float] = field(default_factory=dict)
+    estimating_s: float = 0.0
 
     @property
     def robot_of_cluster(self) -> NDArray[np.int64]:
@@ -82,7 +98,9 @@ class Decomposition:
 
 
 #: The decompositions by name; ``kmeans`` is the paper's and every clustered method's default.
-DECOMPOSITIONS: tuple[str, ...] = ("kmeans", "robots", "kmedoids")
+DECOMPOSITIONS: tuple[str, ...] = ("kmeans", "robots", "kmedoids", "best")
+#: What ``best`` compares, the first winning ties.
+BEST_OF: tuple[str, ...] = ("kmeans", "robots")
 
 
 def check_decomposition(name: object, field: str = "decomposition") -> str:
@@ -129,6 +147,14 @@ def decompose(
             ``(C + C^T) / 2``, when asymmetric; :func:`~mrta_opt.blocks.medoids.kmedoids`),
             on any instance; it reads the dense ``N_t x N_t`` matrix, so it suits instances of
             a few thousand tasks.
+        ``best``
+            Both ``kmeans`` and ``robots`` (the same ``seed``, ``n_init`` and ``n_clusters``;
+            without coordinates, their k-medoids forms), and the one whose routes are estimated
+            cheaper under the instance's objective: per robot a nearest-neighbour tour from its
+            start over its cluster, improved by 2-opt and Or-opt within the route
+            (:func:`~mrta_opt.blocks.tours.improved_estimate`); ties go to ``kmeans``. It costs
+            both clusterings and assignments plus the two estimates; ``chosen`` and
+            ``estimates`` say what it found.
 
         Robots are matched to clusters by the cost from each robot to the cluster's nearest
         task: straight-line distance between coordinates, or the ``robot_task`` travel costs
@@ -157,6 +183,8 @@ def decompose(
     True
     """
     method = check_decomposition(method)
+    if method == "best":
+        return _best(instance, seed, n_init, n_clusters)
     k = instance.n_robots if n_clusters is None else n_clusters
     cap = instance.max_tasks_per_robot
     t0 = time.perf_counter()
@@ -183,4 +211,20 @@ def decompose(
     by_cluster = [order[bounds[c] : bounds[c + 1]].astype(np.int64) for c in range(k)]
     none = np.zeros(0, dtype=np.int64)
     tasks_of_robot = tuple(by_cluster[int(c)] if c >= 0 else none for c in cluster_of_robot)
-    return Decomposition(labels, cluster_of_robot, tasks_of_robot, t1 - t0, t2 - t1)
+    return Decomposition(labels, cluster_of_robot, tasks_of_robot, t1 - t0, t2 - t1,
+                         chosen=method)
+
+
+def _best(instance: Instance, seed: int, n_init: int, n_clusters: int | None) -> Decomposition:
+    """``decompose(method="best")``: each of :data:`BEST_OF`, estimated; the cheapest (the
+    first of equal ones)."""
+    decs = [decompose(instance, seed, method=m, n_init=n_init, n_clusters=n_clusters)
+            for m in BEST_OF]
+    ests = [improved_estimate(instance, d.tasks_of_robot, seed) for d in decs]
+    pick = min(range(len(decs)), key=lambda i: (ests[i].cost, i))
+    estimating = sum(e.seconds for e in ests)
+    return replace(decs[pick],
+                   clustering_s=sum(d.clustering_s for d in decs) + estimating,
+                   assigning_s=sum(d.assigning_s for d in decs),
+                   estimates={m: e.cost for m, e in zip(BEST_OF, ests, strict=True)},
+                   estimating_s=estimating)

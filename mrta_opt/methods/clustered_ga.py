@@ -117,7 +117,9 @@ class ClusteredGAOptions(Options):
         None, PARAMS, "the GA's parameters (None: GAParams' defaults)")
     n_init: int = option(10, Whole(1), "k-means restarts")
     decomposition: str = option("kmeans", Choice(DECOMPOSITIONS),
-                                "how tasks are split among the robots (kmeans: the paper's)")
+                                "how tasks are split among the robots (kmeans: the paper's; "
+                                "best: kmeans or robots, whichever routes are estimated "
+                                "cheaper, at the cost of both and the estimates)")
     stop: Criterion | None = option(
         None, CRITERION, "a criterion replacing the fitted polynomial rule")
     max_iterations: int | None = option(None, OrNone(Whole(1)),
@@ -411,7 +413,12 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
         "stopped_by_time": any(r.stopped_by == "MaxRuntime" for r in runs),
         "population": prm.population,
         "balanced": balanced,
+        # which clusters these are: under decomposition=best, kmeans' or robots'
+        "decomposition": dec.chosen,
     }
+    if dec.estimates:
+        info["decomposition_estimates"] = dict(dec.estimates)
+        info["decomposition_estimate_s"] = dec.estimating_s
     if balanced:
         info["balance_moves"] = bal_moves
         info["balance_rounds"] = rounds

@@ -104,7 +104,9 @@ class ClusteredMMPOptions(MMPOptions):
     ``clustered-ga`` and ``clustered-ls``."""
 
     decomposition: str = option("kmeans", Choice(DECOMPOSITIONS),
-                                "how tasks are split among the robots (kmeans: the paper's)")
+                                "how tasks are split among the robots (kmeans: the paper's; "
+                                "best: kmeans or robots, whichever routes are estimated "
+                                "cheaper, at the cost of both and the estimates)")
 
 
 def resolve_weights(options: MMPOptions | Mapping[str, Any]) -> tuple[NDArray[np.float64], str]:
