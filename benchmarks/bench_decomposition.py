@@ -3,14 +3,16 @@
 Four parts, each printing one table (costs from ``mrta_opt.evaluate``, through ``solve``):
 
 ``uniform``
-    clustered-ga with ``decomposition=kmeans`` and ``=robots`` on the Table 1 cases and uniform
-    1,000 / 50 and 10,000 / 500 instances, the two runs of each instance back to back.
+    clustered-ga with ``decomposition=kmeans``, ``=robots`` and ``=best`` on the Table 1 cases
+    and uniform 1,000 / 50 and 10,000 / 500 instances, the three runs of each instance back to
+    back; ``best``'s choice and its estimate's seconds.
 ``layouts``
     Real layouts: the national TSP city sets in benchmarks/data (ja9847, zi929, lu980, uy734;
     those missing are skipped) and synthetic ones (Gaussian "city" blobs of Pareto-distributed
     sizes), robots placed at random cities (one per 20), the rest tasks, open routes, the
-    default cap. clustered-ga with both decompositions against clustered-ls (its default
-    start, and the robots start), the ratio clustered-ga / clustered-ls.
+    default cap. clustered-ga with the three decompositions against clustered-ls (its default
+    start, and the robots start), the ratio clustered-ga / clustered-ls. ``--layouts national``
+    runs the national sets only.
 ``medoids``
     k-means on coordinates against k-medoids on the equivalent travel-cost matrix (the same
     Euclidean instance given as counts and a matrix): clustered-ga cost and time.
@@ -18,7 +20,7 @@ Four parts, each printing one table (costs from ``mrta_opt.evaluate``, through `
     ``decompose`` alone on uniform 100,000 / 2,000: the two stages' seconds and peak RSS.
 
 Run: ``python benchmarks/bench_decomposition.py [--parts uniform,layouts,medoids,scale]
-[--seeds 0,1,2]``.
+[--seeds 0,1,2] [--layouts all|national]``.
 """
 
 from __future__ import annotations
@@ -68,46 +70,72 @@ def national(name: str, seed: int) -> Instance | None:
 
 
 def _run(inst: Instance, method: str, seed: int, **options: object) -> tuple[float, float]:
+    cost, seconds, _ = _run_info(inst, method, seed, **options)
+    return cost, seconds
+
+
+def _run_info(inst: Instance, method: str, seed: int,
+              **options: object) -> tuple[float, float, dict[str, object]]:
     t = time.perf_counter()
     r = solve(inst, method, seed=seed, **options)
     assert r.cost is not None
-    return float(r.cost), time.perf_counter() - t
+    return float(r.cost), time.perf_counter() - t, r.info
+
+
+def _summary(label: str, ratios: list[float]) -> str:
+    worse = [x for x in ratios if x > 1 + 1e-12]
+    return (f"{label}: geometric mean {np.exp(np.mean(np.log(ratios))):.3f}, "
+            f"worst {max(ratios):.3f}, best {min(ratios):.3f} over {len(ratios)} runs; "
+            f"worse than kmeans on {len(worse)}")
 
 
 def part_uniform(seeds: list[int]) -> None:
-    print("\n## uniform: clustered-ga, kmeans vs robots (cost from evaluate; seconds)")
-    print(f"{'instance':<26} {'kmeans':>10} {'robots':>10} {'r/k':>6} {'t_k':>6} {'t_r':>6}")
+    print("\n## uniform: clustered-ga, kmeans vs robots vs best (cost from evaluate; seconds)")
+    print(f"{'instance':<26} {'kmeans':>10} {'robots':>10} {'best':>10} {'chosen':>7} "
+          f"{'r/k':>6} {'b/k':>6} {'t_k':>6} {'t_r':>6} {'t_b':>6} {'t_est':>6}")
     cases = [(paper_case(c, s), s) for c in (1, 2, 3, 4, 5) for s in seeds]
     cases += [(uniform(1000, 50, seed=s), s) for s in seeds]
     cases += [(uniform(10000, 500, seed=seeds[0]), seeds[0])]
-    ratios = []
+    ratios, best_ratios = [], []
     for inst, s in cases:
         ck, tk = _run(inst, "clustered-ga", s, decomposition="kmeans")
         cr, tr = _run(inst, "clustered-ga", s, decomposition="robots")
+        cb, tb, info = _run_info(inst, "clustered-ga", s, decomposition="best")
+        chosen = str(info["decomposition"])
         ratios.append(cr / ck)
-        print(f"{inst.name:<26} {ck:>10.1f} {cr:>10.1f} {cr / ck:>6.3f} {tk:>6.1f} {tr:>6.1f}",
-              flush=True)
-    print(f"robots / kmeans: geometric mean {np.exp(np.mean(np.log(ratios))):.3f}, "
-          f"worst {max(ratios):.3f}, best {min(ratios):.3f} over {len(ratios)} runs")
+        best_ratios.append(cb / ck)
+        # best serves the chosen decomposition's clusters to the same GAs: the same cost
+        same = "" if cb == {"kmeans": ck, "robots": cr}[chosen] else "  (not the chosen's cost)"
+        print(f"{inst.name:<26} {ck:>10.1f} {cr:>10.1f} {cb:>10.1f} {chosen:>7} "
+              f"{cr / ck:>6.3f} {cb / ck:>6.3f} {tk:>6.1f} {tr:>6.1f} {tb:>6.1f} "
+              f"{float(info['decomposition_estimate_s']):>6.2f}{same}", flush=True)
+    print(_summary("robots / kmeans", ratios))
+    print(_summary("best / kmeans", best_ratios))
 
 
-def part_layouts(seeds: list[int]) -> None:
+def part_layouts(seeds: list[int], which: str = "all") -> None:
     print("\n## layouts: robots at random cities (1 per 20), open routes, default cap")
-    print(f"{'instance':<22} {'ga-kmeans':>11} {'ga-robots':>11} {'ls':>11} {'ls-robots':>11} "
-          f"{'gak/ls':>7} {'gar/ls':>7} {'t_gak':>6} {'t_gar':>6} {'t_ls':>6} {'t_lsr':>6}")
+    print(f"{'instance':<22} {'ga-kmeans':>11} {'ga-robots':>11} {'ga-best':>11} {'chosen':>7} "
+          f"{'ls':>11} {'ls-robots':>11} {'gak/ls':>7} {'gar/ls':>7} {'gab/ls':>7} {'t_gak':>6} "
+          f"{'t_gar':>6} {'t_gab':>6} {'t_est':>6} {'t_ls':>6} {'t_lsr':>6}")
     insts = [national(n, s) for n in NATIONAL for s in seeds[:1]]
-    insts += [blobs(2000, 100, s) for s in seeds] + [blobs(10000, 500, seeds[0])]
+    if which == "all":
+        insts += [blobs(2000, 100, s) for s in seeds] + [blobs(10000, 500, seeds[0])]
     for inst in insts:
         if inst is None:
             continue
         s = 0
         gk, tgk = _run(inst, "clustered-ga", s, decomposition="kmeans")
         gr, tgr = _run(inst, "clustered-ga", s, decomposition="robots")
+        gb, tgb, info = _run_info(inst, "clustered-ga", s, decomposition="best")
         ls, tls = _run(inst, "clustered-ls", s)
         lr, tlr = _run(inst, "clustered-ls", s, decomposition="robots")
         best = min(ls, lr)
-        print(f"{inst.name:<22} {gk:>11.0f} {gr:>11.0f} {ls:>11.0f} {lr:>11.0f} "
-              f"{gk / ls:>7.3f} {gr / ls:>7.3f} {tgk:>6.1f} {tgr:>6.1f} {tls:>6.1f} {tlr:>6.1f}"
+        print(f"{inst.name:<22} {gk:>11.0f} {gr:>11.0f} {gb:>11.0f} "
+              f"{info['decomposition']!s:>7} {ls:>11.0f} {lr:>11.0f} "
+              f"{gk / ls:>7.3f} {gr / ls:>7.3f} {gb / ls:>7.3f} {tgk:>6.1f} {tgr:>6.1f} "
+              f"{tgb:>6.1f} {float(info['decomposition_estimate_s']):>6.2f} {tls:>6.1f} "
+              f"{tlr:>6.1f}"
               + ("" if best == ls else f"  (vs the better ls: {gr / best:.3f})"), flush=True)
     missing = [n for n in NATIONAL if not (DATA / f"{n}.tsp").exists()]
     if missing:
@@ -168,6 +196,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--parts", default="uniform,layouts,medoids,scale")
     ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--layouts", choices=("all", "national"), default="all",
+                    help="the layouts part's instances: all, or the national sets only")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     parts = args.parts.split(",")
@@ -175,7 +205,7 @@ def main() -> None:
     if "uniform" in parts:
         part_uniform(seeds)
     if "layouts" in parts:
-        part_layouts(seeds)
+        part_layouts(seeds, args.layouts)
     if "medoids" in parts:
         part_medoids(seeds)
     if "scale" in parts:
