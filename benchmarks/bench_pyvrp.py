@@ -8,12 +8,12 @@ own, ``Instance.full_costs``) are multiplied by ``--scale`` and rounded; PyVRP's
 priced by ``mrta_opt.evaluate``, so both columns are float64 costs from the same check.
 
 Instances: ``uniform`` (mrta_opt's generator, N_a = N_t / 20 as in Table 1, default cap) and
-real layouts: a national TSP city set from ``benchmarks/data/`` (qa194, uy734, lu980), robots at
-N / 21 cities drawn at random (so about 20 tasks per robot), the other cities the tasks, open
-routes, the default cap, straight-line costs. For each (size, layout, budget, seed) the two run
-back to back (A then B), so load on a shared machine falls on both alike: clustered-ls gets
-``time_limit = budget`` (its clustered-ga start takes up to half), PyVRP ``MaxRuntime`` of the
-budget less the seconds spent building its model.
+real layouts: a national TSP city set from ``benchmarks/data/`` (qa194, uy734, lu980, ca4663),
+robots at N / 21 cities drawn at random (so about 20 tasks per robot), the other cities the
+tasks, open routes, the default cap, straight-line costs. For each (size, layout, budget, seed)
+the two run back to back (A then B), so load on a shared machine falls on both alike:
+clustered-ls gets ``time_limit = budget`` (its clustered-ga start takes up to 15% of it when
+anytime), PyVRP ``MaxRuntime`` of the budget less the seconds spent building its model.
 
 clustered-ls runs anytime (rounds until the time limit) when it has that mode, otherwise with
 ``ils_iterations=10000000``, a round budget the time limit always cuts; ``--ls-option
@@ -45,7 +45,7 @@ from mrta_opt.methods.registry import solve
 
 DATA = Path(__file__).resolve().parent / "data"
 #: The national TSP sets of each size class (benchmarks/data/, sources in benchmarks/README.md)
-REAL: dict[int, str] = {200: "qa194", 1000: "lu980", 700: "uy734"}
+REAL: dict[int, str] = {200: "qa194", 1000: "lu980", 700: "uy734", 5000: "ca4663"}
 
 
 def real_instance(name: str, seed: int) -> Instance:

@@ -9,7 +9,13 @@ import pytest
 
 from mrta_opt import uniform
 from mrta_opt.blocks.constructive import nearest_routes
-from mrta_opt.blocks.localsearch import DEFAULT_ROUNDS, LSParams, improve_routes
+from mrta_opt.blocks.localsearch import (
+    ACCEPT_LEGS,
+    ACCEPT_THRESHOLD,
+    DEFAULT_ROUNDS,
+    LSParams,
+    improve_routes,
+)
 from mrta_opt.core.errors import InputError
 from mrta_opt.methods.clustered_ls import ClusteredLSOptions
 from mrta_opt.methods.registry import solve
@@ -68,3 +74,23 @@ def test_ils_iterations_none_or_a_whole_number() -> None:
             LSParams(ils_iterations=bad)  # type: ignore[arg-type]
     described = {name: text for name, _, _, text in ClusteredLSOptions.describe()}
     assert "time limit" in described["ils_iterations"]
+
+
+def test_the_acceptance_bar_is_a_share_of_the_cost_under_a_budget_and_a_few_legs_anytime(
+) -> None:
+    """accept_threshold none: 0.01 of the cost under a round budget (the same routes as
+    asking for 0.01), and ACCEPT_LEGS average legs, at most 0.01, when anytime; a number given
+    is used in both modes."""
+    p = LSParams()
+    assert p.threshold(100, anytime=False) == ACCEPT_THRESHOLD == 0.01
+    assert p.threshold(1000, anytime=False) == ACCEPT_THRESHOLD
+    assert p.threshold(1000, anytime=True) == pytest.approx(ACCEPT_LEGS / 1000)
+    assert p.threshold(5000, anytime=True) == pytest.approx(ACCEPT_LEGS / 5000)
+    assert p.threshold(100, anytime=True) == ACCEPT_THRESHOLD  # capped
+    assert LSParams(accept_threshold=0.02).threshold(5000, anytime=True) == 0.02
+    inst = uniform(60, 5, seed=2)
+    default, given = (solve(inst, "clustered-ls", seed=3, start="nearest", ils_iterations=150,
+                            **extra) for extra in ({}, {"accept_threshold": 0.01}))
+    assert default.solution == given.solution
+    with pytest.raises(InputError, match="accept_threshold"):
+        LSParams(accept_threshold=1.5)

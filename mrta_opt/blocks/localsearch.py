@@ -35,7 +35,9 @@ does), then runs the local search again; a worse result is accepted within a
 threshold that falls linearly to zero, and the best route set seen is kept. The stop is a round
 budget, so the result depends only on the seed; a deadline can cut it short. Without a round
 budget (``ils_iterations=None``) and with a deadline the search is anytime: rounds run until the
-deadline and the threshold falls with the share of the time used.
+deadline and the threshold falls with the share of the time used; it starts at a few average
+legs (:data:`ACCEPT_LEGS`) rather than a share of the whole cost, which long runs on large
+instances need (:class:`LSParams`, ``accept_threshold``).
 
 Memory: nothing of size ``N^2`` above :data:`DENSE_MAX_NODES` nodes. The neighbour lists come
 from a KD-tree (:func:`neighbour_lists`), and every leg is computed when a move asks for it from
@@ -61,8 +63,9 @@ from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.travel import _geo_radians
 
-__all__ = ["DEFAULT_ROUNDS", "DENSE_MAX_NODES", "MOVES", "LSParams", "RouteState",
-           "improve_routes", "neighbour_lists", "route_cost", "search_costs"]
+__all__ = ["ACCEPT_LEGS", "ACCEPT_THRESHOLD", "DEFAULT_ROUNDS", "DENSE_MAX_NODES", "MOVES",
+           "LSParams", "RouteState", "improve_routes", "neighbour_lists", "route_cost",
+           "search_costs"]
 
 #: The move families, in the order of the flag array handed to the compiled search.
 MOVES: tuple[str, ...] = (
@@ -74,6 +77,11 @@ _EPS = 1e-9
 DEFAULT_ROUNDS = 1000
 #: The bar's round count before an anytime search has a pace to extrapolate (so: no fall yet)
 _UNBOUNDED = 1e300
+#: ``accept_threshold`` by default under a round budget (a fraction of the current cost)
+ACCEPT_THRESHOLD = 0.01
+#: ``accept_threshold`` by default when anytime: this many average legs (``cost / N_t``), at
+#: most :data:`ACCEPT_THRESHOLD`; benchmarks/README.md ("bench_pyvrp.py") has the measurements
+ACCEPT_LEGS = 3.0
 
 
 @dataclass(frozen=True)
@@ -97,7 +105,11 @@ class LSParams:
     accept_threshold
         A worse route set is accepted while it is within this fraction of the current cost
         times the remaining share of the rounds, or of the time when anytime (record-to-record
-        with a falling bar).
+        with a falling bar). ``None`` (the default): :data:`ACCEPT_THRESHOLD` under a round
+        budget; when anytime, :data:`ACCEPT_LEGS` average legs, ``ACCEPT_LEGS / N_t``, at most
+        :data:`ACCEPT_THRESHOLD`. A round re-routes a neighbourhood of at most ``ruin_max``
+        tasks, so what it gains or loses is a few legs whatever ``N_t``; a bar that is a fixed
+        share of the whole cost lets a long run drift by many such losses on large instances.
     merge_share
         Share of the rounds whose reinsertion avoids robots left without tasks (unless the cap
         forces them): greedy insertion alone never merges routes, even when one robot doing
@@ -115,7 +127,7 @@ class LSParams:
     ils_iterations: int | None = None
     ruin_min: int = 3
     ruin_max: int = 30
-    accept_threshold: float = 0.01
+    accept_threshold: float | None = None
     merge_share: float = 0.2
     # cross-exchange (segments of 2+ swapped) measured neutral on cost (+0.04% and -0.04% on
     # two sets of instances) for ~8% of the time, so it is off unless asked for
@@ -138,6 +150,8 @@ class LSParams:
                                          f"({self.ruin_min})")
         for name in ("accept_threshold", "merge_share"):
             t = getattr(self, name)
+            if name == "accept_threshold" and t is None:
+                continue
             if isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 <= t < 1.0:
                 raise InputError(name, f"is {t!r}; expected a number in [0, 1)")
         if not isinstance(self.moves, tuple | list | str):  # a number would not iterate
@@ -151,6 +165,15 @@ class LSParams:
     def field_names(cls) -> tuple[str, ...]:
         """The parameter names, for checking a method's ``**options``."""
         return tuple(f.name for f in fields(cls))
+
+    def threshold(self, n_tasks: int, anytime: bool) -> float:
+        """The acceptance bar's starting fraction of the current cost (``accept_threshold``,
+        or its default for ``n_tasks`` tasks and the mode)."""
+        if self.accept_threshold is not None:
+            return float(self.accept_threshold)
+        if anytime:
+            return min(ACCEPT_THRESHOLD, ACCEPT_LEGS / max(n_tasks, 1))
+        return ACCEPT_THRESHOLD
 
     def flags(self) -> NDArray[np.int64]:
         """The move switches as the int array the compiled search reads."""
@@ -1202,6 +1225,7 @@ def improve_routes(
     # far says the deadline allows
     state = np.array([0.0, 0.0 if anytime else float(rounds), start, start, 0.0])
     flags = search_flags(instance, p)
+    threshold = p.threshold(n_t, anytime)
     # the recreate skips far routes by their boxes where a leg is at least the box distance
     prune = np.int64(_PRUNE.get(instance.metric, 0))
     pts = _node_points(instance) if prune else np.zeros((0, 2))
@@ -1209,7 +1233,7 @@ def improve_routes(
     # the first call does the descent and no rounds, to record its cost
     with interrupt.restore_ctrl_c():
         _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,
-                p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state, best_rt,
+                p.ruin_min, p.ruin_max, threshold, p.merge_share, state, best_rt,
                 best_rl, pts, prune, scale)
     descent = float(state[3])
     done = 0
@@ -1232,7 +1256,7 @@ def improve_routes(
             step = min(chunk, rounds - done)
         with interrupt.restore_ctrl_c():
             _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng,
-                    step, p.ruin_min, p.ruin_max, p.accept_threshold, p.merge_share, state,
+                    step, p.ruin_min, p.ruin_max, threshold, p.merge_share, state,
                     best_rt, best_rl, pts, prune, scale)
         done += step
         trace.append((done, float(state[2])))

@@ -8,7 +8,8 @@ intra-route moves under the cap ``L_t``, then seeded ruin-and-recreate rounds. W
 limit the stop is a round budget (1000 rounds unless ``ils_iterations`` says otherwise), so the
 same seed gives the same routes. With ``time_limit`` and no ``ils_iterations`` it is anytime:
 rounds run until the limit (the acceptance bar falling with the time used), so a longer limit
-buys a better route set and the routes depend on the machine's speed. With both, the rounds are
+buys a better route set and the routes depend on the machine's speed; the clustered-ga start
+then gets at most 15% of the limit (half under a round budget). With both, the rounds are
 a budget again and ``time_limit`` only caps it.
 
 Big instances (``regions``, by default one region per 20,000 tasks) are improved region by
@@ -40,7 +41,14 @@ from typing import Any
 import numpy as np
 
 from mrta_opt.blocks.decompose import DECOMPOSITIONS
-from mrta_opt.blocks.localsearch import DEFAULT_ROUNDS, MOVES, LSParams, improve_routes
+from mrta_opt.blocks.localsearch import (
+    ACCEPT_LEGS,
+    ACCEPT_THRESHOLD,
+    DEFAULT_ROUNDS,
+    MOVES,
+    LSParams,
+    improve_routes,
+)
 from mrta_opt.blocks.minmax import balanced_greedy, improve_minmax, iterated_minmax
 from mrta_opt.blocks.regions import improve_in_regions
 from mrta_opt.core.budget import Budget
@@ -94,6 +102,11 @@ class MovesCheck:
 _LS = LSParams()
 #: Tasks per region when ``regions`` is not given: one region (one search) below twice this
 REGION_TASKS = 20_000
+#: The start's share of a time limit at most: under a round budget, and when anytime (where the
+#: rounds, not the GA, make the route set: at 1,000 and 5,000 tasks with 1-60 s the lower share
+#: ended 0.1-0.8% cheaper, benchmarks/README.md "bench_pyvrp.py")
+START_SHARE = 0.5
+ANYTIME_START_SHARE = 0.15
 #: What ``ga_options`` and ``moves`` accept.
 GA_OPTIONS = OrNone(GAOptionsCheck())
 MOVE_NAMES = MovesCheck()
@@ -124,8 +137,11 @@ class ClusteredLSOptions(Options):
         "the time limit when one is given)")
     ruin_min: int = option(_LS.ruin_min, Whole(1), "fewest tasks removed per round")
     ruin_max: int = option(_LS.ruin_max, Whole(1), "most tasks removed per round")
-    accept_threshold: float = option(_LS.accept_threshold, Interval(0, 1, open_high=True),
-                                     "how much worse a route set may be and still be accepted")
+    accept_threshold: float | None = option(
+        _LS.accept_threshold, OrNone(Interval(0, 1, open_high=True)),
+        f"how much worse (a share of the cost) a route set may be and still be accepted "
+        f"(none: {ACCEPT_THRESHOLD} under a round budget, {ACCEPT_LEGS:g} average legs when "
+        f"anytime)")
     merge_share: float = option(_LS.merge_share, Interval(0, 1, open_high=True),
                                 "share of rounds that avoid robots left without tasks")
     moves: tuple[str, ...] = option(_LS.moves, MOVE_NAMES, "the move families that are on")
@@ -201,9 +217,10 @@ def solve_clustered_ls(
     seed
         Seeds the clustered GA (as given) and the improvement (its own stream spawned from it).
     time_limit
-        Seconds for the whole solve: the start method gets half of it at most, and the
-        improvement runs rounds until it runs out (anytime) when ``ils_iterations`` is not
-        given, or stops its round budget short when it is. ``None`` runs the round budget.
+        Seconds for the whole solve: the improvement runs rounds until it runs out
+        (anytime) when ``ils_iterations`` is not given, the start method then getting
+        :data:`ANYTIME_START_SHARE` of it at most, or stops its round budget short when it is,
+        the start getting :data:`START_SHARE` of it at most. ``None`` runs the round budget.
     n_jobs
         Passed to the clustered GA.
     warm_start
@@ -317,8 +334,10 @@ def _run_sum(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
     start, params = opts.start, opts.ls_params()
     deadline = None if time_limit is None else t0 + time_limit
 
-    # the start gets half of a time limit at most, so the repair always has time left
-    base = _start(instance, start, seed, None if time_limit is None else 0.5 * time_limit,
+    # the start gets a share of a time limit at most, so the repair always has time left
+    anytime = params.ils_iterations is None and time_limit is not None
+    share = ANYTIME_START_SHARE if anytime else START_SHARE
+    base = _start(instance, start, seed, None if time_limit is None else share * time_limit,
                   n_jobs, _ga_options(opts))
     t_start = time.perf_counter() - t0
     assert base.solution is not None and base.cost is not None
