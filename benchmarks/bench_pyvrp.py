@@ -23,6 +23,9 @@ Run: ``python benchmarks/bench_pyvrp.py [--sizes 200,1000] [--layouts uniform,re
 [--budgets 1,10] [--seeds 0] [--extra 5000:uniform:10]``. Needs ``pip install -e .[bench]``
 (PyVRP is not a runtime dependency). Prints size, layout, budget, both costs and the ratio
 (clustered-ls / PyVRP: below 1 means clustered-ls is ahead), and both wall times.
+``--summarize FILE [FILE ...]`` reads saved outputs and prints, per size, layout kind and
+budget, how many runs clustered-ls is ahead, tied or behind in, with the ratios' geometric mean
+and the worst.
 """
 
 from __future__ import annotations
@@ -144,6 +147,29 @@ def _instances(sizes: list[int], layouts: list[str], seed: int) -> list[tuple[in
     return out
 
 
+def summarize(paths: list[str]) -> str:
+    """One line per (size, layout kind, budget) from the table rows in the files ``paths`` (this
+    script's output): runs, how many clustered-ls is ahead, tied (ratio 1.0000) or behind in,
+    the geometric mean and the worst ratio."""
+    rows: dict[tuple[int, str, float], list[float]] = {}
+    for path in paths:
+        for line in Path(path).read_text().splitlines():
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if len(cells) != 9 or not cells[0].isdigit():
+                continue
+            kind = "uniform" if cells[1].startswith("uniform") else "real"
+            rows.setdefault((int(cells[0]), kind, float(cells[3])), []).append(float(cells[6]))
+    out = ["| size | layout | budget_s | runs | ahead | tied | behind | geo-mean ratio | worst |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for (n, kind, budget), ratios in sorted(rows.items()):
+        r = np.array(ratios)
+        tied = int((np.abs(r - 1.0) < 5e-5).sum())
+        ahead = int((r < 1.0 - 5e-5).sum())
+        out.append(f"| {n} | {kind} | {budget:g} | {len(r)} | {ahead} | {tied} | "
+                   f"{len(r) - ahead - tied} | {np.exp(np.log(r).mean()):.4f} | {r.max():.4f} |")
+    return "\n".join(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", default="200,1000", help="task counts: 200, 1000, 5000")
@@ -154,7 +180,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scale", type=float, default=1000.0, help="PyVRP's integer cost scale")
     p.add_argument("--ls-option", action="append", default=[],
                    help="clustered-ls option KEY=VALUE (JSON value)")
+    p.add_argument("--summarize", nargs="+", metavar="FILE",
+                   help="print the summary of saved outputs of this script instead of running")
     args = p.parse_args(argv)
+    if args.summarize:
+        print(summarize(args.summarize))
+        return 0
     opts = _default_ls_options()
     for kv in args.ls_option:
         k, v = kv.split("=", 1)

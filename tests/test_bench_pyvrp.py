@@ -57,3 +57,17 @@ def test_open_route_ends_free() -> None:
     res = pyvrp.solve(bench.pyvrp_model(inst), stop=MaxIterations(10), seed=0, display=False)
     assert bench.pyvrp_routes(inst, res.best) == [[0]]
     assert res.best.distance() == 5000
+
+
+def test_the_summary_counts_runs_ahead_tied_and_behind(tmp_path: Path) -> None:
+    """--summarize reads the table rows of saved outputs (any other line is skipped) and
+    counts, per size, layout kind and budget, the ratios below, at and above 1."""
+    out = tmp_path / "run.md"
+    out.write_text(
+        "# header line\n| size | layout | seed | budget_s | a | b | ratio | t | t |\n"
+        "| 200 | uniform (200/10) | 0 | 1 | 99.0 | 100.0 | 0.9900 | 1.0 | 1.0 |\n"
+        "| 200 | uniform (200/10) | 1 | 1 | 100.0 | 100.0 | 1.0000 | 1.0 | 1.0 |\n"
+        "| 200 | qa194 (185/9) | 0 | 1 | 101.0 | 100.0 | 1.0100 | 1.0 | 1.0 |\n")
+    lines = _bench().summarize([str(out)]).splitlines()
+    assert lines[2].startswith("| 200 | real | 1 | 1 | 0 | 0 | 1 |")
+    assert lines[3].startswith("| 200 | uniform | 1 | 2 | 1 | 1 | 0 | 0.9950 | 1.0000 |")
