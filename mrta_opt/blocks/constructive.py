@@ -14,11 +14,13 @@ def nearest_routes(instance: Instance) -> list[list[int]]:
 
     Each step takes the globally shortest (robot end, open task) leg among robots still under
     the cap. Only the chosen robot's row and the rows whose nearest task was just taken are
-    recomputed, so a step costs about ``O(N_t)`` rather than ``O(N_a N_t)``.
+    recomputed, so a step costs about ``O(N_t)`` rather than ``O(N_a N_t)``. The legs out of a
+    task are read a row at a time (:meth:`~mrta_opt.core.instance.Instance.leg_costs`), so the
+    memory is the ``N_a x N_t`` array of the robots' ends, not an ``N_t x N_t`` matrix.
     """
     n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
     dist = np.array(instance.robot_task, dtype=np.float64)  # distance from each robot's end
-    tt = instance.task_task
+    tasks = n_a + np.arange(n_t)  # the tasks' node numbers
     is_open = np.ones(n_t, dtype=bool)
     count = np.zeros(n_a, dtype=np.int64)
     best = dist.argmin(axis=1) if n_t else np.zeros(n_a, dtype=np.int64)
@@ -31,7 +33,10 @@ def nearest_routes(instance: Instance) -> list[list[int]]:
         count[i] += 1
         is_open[j] = False
         dist[:, j] = np.inf
-        dist[i] = np.where(is_open, tt[j], np.inf) if count[i] < cap else np.inf
+        if count[i] < cap:
+            dist[i] = np.where(is_open, instance.leg_costs(n_a + j, tasks), np.inf)
+        else:
+            dist[i] = np.inf
         stale = np.flatnonzero(best == j)
         stale = np.union1d(stale, [i])
         best[stale] = dist[stale].argmin(axis=1)
