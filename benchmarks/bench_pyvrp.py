@@ -4,8 +4,11 @@ PyVRP solves the same problem modelled as a capacitated VRP: each robot is its o
 and its one vehicle; an open route ends at a zero-cost end depot (every leg into it costs 0), a
 closed one at its start depot; every task is a client of demand 1; each vehicle's capacity is
 the cap ``L_t`` (``instance.cap``). PyVRP wants integers, so the travel costs (the instance's
-own, ``Instance.full_costs``) are multiplied by ``--scale`` and rounded; PyVRP's routes are then
-priced by ``mrta_opt.evaluate``, so both columns are float64 costs from the same check.
+own, ``Instance.full_costs``) are multiplied by ``--scale`` and rounded (by default 1000, or
+less where the instance's extent would pass :data:`MAX_UNITS` integer units: PyVRP's penalties
+for overloaded routes start at a fixed size, so on costs in the tens of millions it kept an
+infeasible best for 60 s, PyVRP issue #594); PyVRP's routes are then priced by
+``mrta_opt.evaluate``, so both columns are float64 costs from the same check.
 
 Instances: ``uniform`` (mrta_opt's generator, N_a = N_t / 20 as in Table 1, default cap) and
 real layouts: a national TSP city set from ``benchmarks/data/`` (qa194, uy734, lu980, ca4663),
@@ -65,6 +68,15 @@ def real_instance(name: str, seed: int) -> Instance:
                     name=f"{name}-seed{seed}")
 
 
+#: The largest extent (bounding-box diagonal) in PyVRP's integer units the default scale gives
+MAX_UNITS = 2_000_000
+
+
+def auto_scale(instance: Instance) -> float:
+    """1000, or ``MAX_UNITS / extent`` where that is smaller (ca4663: about 20)."""
+    return min(1000.0, MAX_UNITS / max(instance.extent, 1e-12))
+
+
 def pyvrp_model(instance: Instance, scale: float = 1000.0) -> Any:
     """The instance as a :class:`pyvrp.ProblemData`: locations are the robots' starts, then
     (for open routes) one zero-cost end depot, then the tasks; vehicle type ``i`` is robot
@@ -107,14 +119,14 @@ def pyvrp_routes(instance: Instance, solution: Any) -> list[list[int]]:
 
 
 def run_pyvrp(instance: Instance, seconds: float, seed: int,
-              scale: float) -> tuple[float, float, bool]:
+              scale: float | None) -> tuple[float, float, bool]:
     """PyVRP for ``seconds`` of wall time in all (model building included): its cost from
     :func:`mrta_opt.evaluate`, the wall time and whether its best solution was feasible."""
     from pyvrp import solve as pyvrp_solve
     from pyvrp.stop import MaxRuntime
 
     t0 = time.perf_counter()
-    data = pyvrp_model(instance, scale)
+    data = pyvrp_model(instance, auto_scale(instance) if scale is None else scale)
     left = max(0.05, seconds - (time.perf_counter() - t0))
     res = pyvrp_solve(data, stop=MaxRuntime(left), seed=seed, display=False)
     wall = time.perf_counter() - t0
@@ -177,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--budgets", default="1,10", help="seconds each, e.g. 1,10,60")
     p.add_argument("--seeds", default="0", help="instance and method seeds, e.g. 0,1,2")
     p.add_argument("--extra", default="", help="more runs SIZE:LAYOUT:BUDGET, comma separated")
-    p.add_argument("--scale", type=float, default=1000.0, help="PyVRP's integer cost scale")
+    p.add_argument("--scale", type=float, default=None,
+                   help="PyVRP's integer cost scale (default: auto_scale, 1000 or less)")
     p.add_argument("--ls-option", action="append", default=[],
                    help="clustered-ls option KEY=VALUE (JSON value)")
     p.add_argument("--summarize", nargs="+", metavar="FILE",

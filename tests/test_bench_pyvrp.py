@@ -71,3 +71,14 @@ def test_the_summary_counts_runs_ahead_tied_and_behind(tmp_path: Path) -> None:
     lines = _bench().summarize([str(out)]).splitlines()
     assert lines[2].startswith("| 200 | real | 1 | 1 | 0 | 0 | 1 |")
     assert lines[3].startswith("| 200 | uniform | 1 | 2 | 1 | 1 | 0 | 0.9950 | 1.0000 |")
+
+
+def test_the_default_scale_is_1000_unless_the_extent_would_pass_max_units() -> None:
+    """Instances of the usual size keep 1000; a wide one (a country's coordinates) gets the
+    scale that puts its extent at MAX_UNITS integer units."""
+    from mrta_opt import Instance
+
+    bench = _bench()
+    assert bench.auto_scale(uniform(50, 3, seed=0)) == 1000.0
+    wide = Instance([[0.0, 0.0]], [[100_000.0, 0.0], [0.0, 50_000.0]])
+    assert wide.extent * bench.auto_scale(wide) == pytest.approx(bench.MAX_UNITS)
