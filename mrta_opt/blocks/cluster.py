@@ -38,8 +38,8 @@ __all__ = ["check_cap", "cluster_sizes", "flow_labels", "partition", "partition_
 #: Integer scale of the flow costs: squared distances are mapped to ``[0, _COST_SCALE]``.
 _COST_SCALE = 1_000_000_000
 #: Up to this many (point, centre) arcs the flow uses them all; beyond, each point's nearest few
-#: (widened as :func:`_capacitated_assign` says). The same labels at 2,000 x 100 and 5,000 x 250
-#: (seeds 0-1) as with every arc, 5x faster (benchmarks/README.md, "bench_pyvrp.py")
+#: (widened as :func:`_capacitated_assign` says): the same labels as with every arc at 2,000 x 100
+#: (seed 0) and 5,000 x 250 (seeds 0-1), 5-9x faster (benchmarks/README.md, "bench_pyvrp.py")
 _FULL_ARCS = 100_000
 _NEAREST = 4
 #: At scale k-means++ draws its seeds from a random sample of this many points per cluster.
