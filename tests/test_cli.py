@@ -265,14 +265,15 @@ def test_generate_past_the_machines_memory_exits_2(tmp_path: Path, capsys) -> No
 
 def test_a_distance_matrix_past_the_memory_is_an_input_error(monkeypatch) -> None:
     """An instance the machine holds, but not its N_t x N_t matrix: InputError with the sizes
-    when a method asks for the matrix, not a MemoryError."""
+    when a method asks for the matrix (OR-Tools' routing model is built on it), not a
+    MemoryError."""
     from mrta_opt import InputError, solve, uniform
     from mrta_opt.core import memory
 
     monkeypatch.setattr(memory, "machine_memory", lambda: 2**30)
     inst = uniform(10_000, 2, seed=0)
     with pytest.raises(InputError, match=r"10000 x 10000 distances.*2.2 GB.*1.0 GB") as info:
-        solve(inst, "nearest")
+        solve(inst, "ortools", time_limit=1.0)
     assert info.value.field == "tasks"
 
 
