@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mrta_opt.blocks.cluster import _RESTART_WORK, check_cap, flow_labels
+from mrta_opt.blocks.cluster import _RESTART_WORK, _check_int, check_cap, flow_labels
 from mrta_opt.core.errors import InputError
 
 __all__ = ["kmedoids", "seed_medoids_at"]
@@ -104,9 +104,7 @@ def kmedoids(
     if d.ndim != 2 or d.shape[0] != d.shape[1]:
         raise InputError("costs", f"has shape {d.shape}; expected a square (tasks, tasks) matrix")
     n = len(d)
-    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
-        raise InputError("k", f"is {k!r}; expected a whole number >= 1")
-    k = int(k)
+    k = _check_int(k, "k", 1)
     cap = check_cap(cap, k, n, "tasks")
     if n == 0:
         return np.zeros(0, dtype=np.int64)
