@@ -292,14 +292,95 @@ def test_balance_still_exports_the_nearest_neighbour_estimate():
     assert balance.estimate_routes is tours.estimate_routes
 
 
-def test_clustered_ga_reports_the_chosen_decomposition():
-    """clustered-ga serves best's clusters and says which they are and what was estimated."""
+def _check_ga_best(inst: Instance, seed: int = 0, **kw) -> str:
+    """clustered-ga's ``best`` is exactly the kmeans run or the robots run (same seed and
+    options), the one evaluated cheaper, kmeans on a tie; so never worse than kmeans. Returns
+    the name kept."""
+    from mrta_opt import Solution, evaluate
+
+    runs = {m: solve(inst, "clustered-ga", seed=seed, decomposition=m, **kw) for m in BEST_OF}
+    costs = {m: evaluate(inst, Solution(r.solution.routes)).cost for m, r in runs.items()}
+    want = "robots" if costs["robots"] < costs["kmeans"] else "kmeans"
+    b = solve(inst, "clustered-ga", seed=seed, decomposition="best", **kw)
+    assert b.info["decomposition"] == want
+    assert b.info["decomposition_costs"] == costs
+    assert b.solution.routes == runs[want].solution.routes
+    assert b.cost == min(costs.values()) and b.cost <= runs["kmeans"].cost
+    assert b.history == runs[want].history and b.info["nfe"] == runs[want].info["nfe"]
+    assert set(b.info["decomposition_seconds"]) == set(BEST_OF)
+    assert set(b.stage_times) == set(runs["kmeans"].stage_times)
+    return want
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_clustered_ga_best_is_the_cheaper_of_kmeans_and_robots(seed):
+    _check_ga_best(uniform(60, 6, seed=seed), seed=seed, max_iterations=20)
+
+
+def test_clustered_ga_best_keeps_each_of_the_two():
+    """kmeans kept on uniform(60, 6, seed=0), robots on the two towns and on
+    uniform(60, 6, seed=3) (20 generations)."""
+    assert _check_ga_best(uniform(60, 6, seed=0), seed=0, max_iterations=20) == "kmeans"
+    assert _check_ga_best(uniform(60, 6, seed=3), seed=3, max_iterations=20) == "robots"
+    assert _check_ga_best(_two_towns(), seed=0, max_iterations=5) == "robots"
+
+
+def test_clustered_ga_best_under_makespan():
+    """Balancing and the rebalancing rounds run in each of the two stages."""
+    for seed in (0, 1):
+        inst = uniform(60, 6, seed=seed, objective="makespan")
+        _check_ga_best(inst, seed=seed, max_iterations=20)
+        b = solve(inst, "clustered-ga", seed=seed, decomposition="best", max_iterations=20)
+        assert b.info["balanced"] and "balancing" in b.stage_times
+
+
+def test_clustered_ga_best_is_not_the_estimate_choice():
+    """uniform(60, 6, seed=0): the estimate would keep robots, whose GA routes cost more than
+    kmeans'; clustered-ga keeps kmeans; clustered-mmp still takes the estimate's choice (its
+    owners)."""
+    inst = uniform(60, 6, seed=0)
+    assert decompose(inst, 0, method="best").chosen == "robots"
+    assert _check_ga_best(inst, seed=0, max_iterations=20) == "kmeans"
+    fire = fire_instance(30, 5, 0)
+    mmp = solve(fire, "clustered-mmp", seed=0, decomposition="best")
+    owner = decompose(fire, 0, method="best", n_clusters=5).owner
+    for robot, route in enumerate(mmp.solution.routes):
+        assert (owner[np.asarray(route, dtype=np.int64)] == robot).all()
+
+
+def test_clustered_ga_best_under_a_time_limit_splits_it():
+    """A criterion that never stops: the two stages' GAs end by their shares, the first by
+    half of what is left, and the whole stays near the limit."""
+    from mrta_opt.blocks.ga.termination import MaxIterations
+
+    inst = uniform(100, 5, seed=0)
+    limit = 1.0
+    b = solve(inst, "clustered-ga", seed=0, decomposition="best", time_limit=limit,
+              stop=MaxIterations(10**9))
+    assert b.info["decomposition"] in BEST_OF and b.info["stopped_by_time"]
+    secs = b.info["decomposition_seconds"]
+    assert secs["kmeans"] < 0.8 * limit and secs["robots"] > 0.2 * limit
+    assert b.runtime_s < limit + 1.0
+
+
+def test_clustered_ga_best_with_a_warm_start_and_clustered_ls():
+    """The warm start is compared after the choice; clustered-ls's decomposition=best starts
+    from clustered-ga's best."""
+    inst = uniform(60, 6, seed=1)
+    warm = solve(inst, "nearest")
+    b = solve(inst, "clustered-ga", seed=1, decomposition="best", max_iterations=5,
+              warm_start=warm.solution)
+    assert "kept_warm_start" in b.info and b.cost <= warm.cost + 1e-9
+    ga = solve(inst, "clustered-ga", seed=2, decomposition="best", max_iterations=5)
+    ls = solve(inst, "clustered-ls", seed=2, decomposition="best",
+               ga_options={"max_iterations": 5}, ils_iterations=5)
+    assert ls.info["clustered_ga_cost"] == pytest.approx(ga.cost, abs=1e-9)
+    assert ls.cost <= ga.cost + 1e-9
+
+
+def test_clustered_ga_names_its_decomposition():
     inst = _two_towns()
-    r = solve(inst, "clustered-ga", seed=0, decomposition="best", max_iterations=5)
-    d = decompose(inst, 0, method="best")
-    assert [sorted(x) for x in r.solution.routes] == [t.tolist() for t in d.tasks_of_robot]
-    assert r.info["decomposition"] == "robots"
-    assert r.info["decomposition_estimates"] == pytest.approx(d.estimates, rel=1e-12)
-    assert r.info["decomposition_estimate_s"] > 0
     plain = solve(inst, "clustered-ga", seed=0, max_iterations=5)
-    assert plain.info["decomposition"] == "kmeans" and "decomposition_estimates" not in plain.info
+    assert plain.info["decomposition"] == "kmeans" and "decomposition_costs" not in plain.info
+    r = solve(inst, "clustered-ga", seed=0, decomposition="robots", max_iterations=5)
+    assert r.info["decomposition"] == "robots" and "decomposition_costs" not in r.info

@@ -9,10 +9,12 @@ the same partition (the paper: "clustering time and assigning time are identical
 clustering"). The ``decomposition`` option of ``clustered-ga``, ``clustered-ls`` and
 ``clustered-mmp`` picks another of :data:`DECOMPOSITIONS`: ``robots`` (clusters grown from the
 robots' starts, for layouts whose tasks and robots are unevenly dense), ``kmedoids`` (on the
-travel costs, what an instance without coordinates gets) or ``best`` (both ``kmeans`` and
-``robots``, keeping the one whose routes are estimated cheaper by
-:func:`mrta_opt.blocks.tours.improved_estimate`; it costs both clusterings and the two
-estimates).
+travel costs, what an instance without coordinates gets) or ``best``. Here ``best`` is both
+``kmeans`` and ``robots``, keeping the one whose routes are estimated cheaper by
+:func:`mrta_opt.blocks.tours.improved_estimate` (it costs both clusterings and the two
+estimates): what ``clustered-mmp`` uses. ``clustered-ga`` (and so ``clustered-ls``'s start) does
+not call ``decompose(method="best")``: it runs its whole per-cluster stage on each of
+:data:`BEST_OF` and keeps the cheaper evaluated routes.
 """
 
 from __future__ import annotations
@@ -154,7 +156,8 @@ def decompose(
             start over its cluster, improved by 2-opt and Or-opt within the route
             (:func:`~mrta_opt.blocks.tours.improved_estimate`); ties go to ``kmeans``. It costs
             both clusterings and assignments plus the two estimates; ``chosen`` and
-            ``estimates`` say what it found.
+            ``estimates`` say what it found. ``clustered-mmp`` takes this choice;
+            ``clustered-ga`` instead runs its GAs on both and keeps the cheaper routes.
 
         Robots are matched to clusters by the cost from each robot to the cluster's nearest
         task: straight-line distance between coordinates, or the ``robot_task`` travel costs

@@ -27,10 +27,17 @@ cluster a round changed, from its maintained tour (the longest route never grows
 makespan objectives only).
 
 Stages 1 and 2 are the building block :func:`mrta_opt.blocks.decompose.decompose` (re-exported
-here), shared with ``clustered-mmp``. Each cluster's GA draws from its own stream,
-``SeedSequence(seed).spawn(N_a)[cluster]``, so the result is the same whatever the number of
-workers and whatever order they finish in, as long as no wall-clock limit (``time_limit``) cuts a
-GA short.
+here), shared with ``clustered-mmp``. With ``decomposition="best"`` clustered-ga does not take
+the decomposition's estimate-based choice: it decomposes with each of
+:data:`~mrta_opt.blocks.decompose.BEST_OF` (``kmeans`` and ``robots``, each exactly as when named
+alone), runs everything after the decomposition (balancing, the GAs, the rebalancing rounds) on
+each, and keeps the routes that :func:`~mrta_opt.core.solution.evaluate` finds cheaper under the
+instance's objective, ties to ``kmeans``: so for a seed and a deterministic budget its routes are
+``kmeans``' or ``robots``', never worse than ``kmeans``', at about twice the GA time.
+
+Each cluster's GA draws from its own stream, ``SeedSequence(seed).spawn(N_a)[cluster]``, so the
+result is the same whatever the number of workers and whatever order they finish in, as long as
+no wall-clock limit (``time_limit``) cuts a GA short.
 """
 
 from __future__ import annotations
@@ -44,7 +51,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mrta_opt.blocks.balance import balance
-from mrta_opt.blocks.decompose import DECOMPOSITIONS, Decomposition, decompose
+from mrta_opt.blocks.decompose import BEST_OF, DECOMPOSITIONS, Decomposition, decompose
 from mrta_opt.blocks.ga.clustered import (
     GAParams,
     RouteGAResult,
@@ -118,8 +125,8 @@ class ClusteredGAOptions(Options):
     n_init: int = option(10, Whole(1), "k-means restarts")
     decomposition: str = option("kmeans", Choice(DECOMPOSITIONS),
                                 "how tasks are split among the robots (kmeans: the paper's; "
-                                "best: kmeans or robots, whichever routes are estimated "
-                                "cheaper, at the cost of both and the estimates)")
+                                "best: the whole method on kmeans and on robots, keeping the "
+                                "cheaper routes, ties to kmeans; about twice the GA time)")
     stop: Criterion | None = option(
         None, CRITERION, "a criterion replacing the fitted polynomial rule")
     max_iterations: int | None = option(None, OrNone(Whole(1)),
@@ -276,8 +283,10 @@ def solve_clustered_ga(
         Seeds k-means and, through ``SeedSequence(seed).spawn(N_a)``, each cluster's GA.
     time_limit
         Seconds for the whole solve; the GA stage shares what clustering and assigning leave
-        (each cluster gets its share of the workers' time). With a limit, results may depend on
-        machine speed; without one they depend on ``seed`` only.
+        (each cluster gets its share of the workers' time). Under ``decomposition="best"`` both
+        decompositions are made first, then the ``kmeans`` stage gets half of what is left and
+        the ``robots`` stage the rest. With a limit, results may depend on machine speed;
+        without one they depend on ``seed`` only.
     n_jobs
         Worker processes for the GA stage (``-1``: all cores; 1: in-process). Instances with fewer
         than ``parallel_min_tasks`` tasks run in-process anyway; the result is the same.
@@ -293,6 +302,8 @@ def solve_clustered_ga(
         :class:`~mrta_opt.blocks.ga.clustered.GAParams`, or a dict of its fields.
     **options
         The rest of :class:`ClusteredGAOptions`: ``n_init`` (k-means restarts, default 10);
+        ``decomposition`` (default ``kmeans``; ``best`` runs the method on ``kmeans`` and on
+        ``robots`` and keeps the cheaper routes);
         ``stop`` (a criterion replacing the default calibrated polynomial rule);
         ``max_iterations`` and ``no_improvement`` (added to it); ``parallel_min_tasks``
         (default :data:`PARALLEL_MIN_TASKS`).
@@ -300,8 +311,13 @@ def solve_clustered_ga(
     Returns
     -------
     Result
-        Status ``feasible``, ``stage_times`` with ``clustering``, ``assigning`` and ``algorithm``,
-        ``history`` the summed ``(nfe, best_cost)`` over the clusters, generation by generation.
+        Status ``feasible``, ``stage_times`` with ``clustering``, ``assigning`` and ``algorithm``
+        (and ``balancing`` when balanced), ``history`` the summed ``(nfe, best_cost)`` over the
+        clusters, generation by generation. Under ``decomposition="best"`` each stage time is
+        the sum over both decompositions' runs, ``history`` and the other ``info`` entries are
+        those of the kept run, ``info["decomposition"]`` names it and
+        ``info["decomposition_costs"]`` / ``info["decomposition_seconds"]`` give each run's
+        evaluated cost and seconds (clustering to GAs).
     """
     budget = Budget(seed=seed, time_limit=time_limit, n_jobs=n_jobs)
     opts = ClusteredGAOptions.parse("clustered-ga",
@@ -309,49 +325,46 @@ def solve_clustered_ga(
     return _run(instance, budget, opts, warm_start)
 
 
-def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
-         warm_start: Solution | None) -> Result:
-    """``SPEC.run``: :func:`solve_clustered_ga` with a checked budget and options."""
-    t_start = time.perf_counter()
-    seed, time_limit, n_jobs = budget.seed, budget.time_limit, budget.n_jobs
-    prm = as_params(opts.params)
-    min_tasks = opts.parallel_min_tasks
-    executor = opts.executor
+@dataclass(frozen=True)
+class _Stage:
+    """One decomposition's per-cluster stage: its (balanced) clusters, the GAs' runs of the
+    nonempty ones, the routes and the seconds spent."""
 
-    if opts.stop is not None:
-        base: Criterion = opts.stop
-        rule_source = "option stop"
-    else:
-        base, rule_source = default_rule()
-    crits: list[Criterion] = [base]
-    if opts.max_iterations is not None:
-        crits.append(MaxIterations(opts.max_iterations))
-    if opts.no_improvement is not None:
-        crits.append(NoImprovement(opts.no_improvement))
+    dec: Decomposition
+    nonempty: list[int]
+    runs: list[RouteGAResult]
+    routes: list[list[int]]
+    nfe: int
+    backend: str
+    balancing_s: float
+    algorithm_s: float
+    balance_info: dict[str, Any]
 
-    dec = decompose(instance, seed, method=opts.decomposition, n_init=opts.n_init)
-    balanced = opts.balance if opts.balance is not None else instance.objective != "sum"
+
+def _stage(instance: Instance, dec: Decomposition, *, seed: int, balanced: bool,
+           crits: Sequence[Criterion], prm: GAParams, deadline: float | None,
+           rank: NDArray[np.int64] | None, executor: Any, use_pool: bool, workers: int
+           ) -> _Stage:
+    """Balancing (when ``balanced``), then a GA per nonempty cluster of ``dec``, then (without a
+    ``deadline``) the rebalancing rounds: everything after the decomposition. The GAs share
+    what is left before ``deadline`` (a ``time.perf_counter()`` instant; ``None``: no limit)."""
     t_bal = time.perf_counter()
+    balance_info: dict[str, Any] = {}
+    bal_moves = 0
     if balanced:
         dec, bal = balance(instance, dec)
         bal_moves = bal.moves
+        balance_info = {"balance_estimate_before": bal.makespan_before,
+                        "balance_estimate_after": bal.makespan_after}
     t_alg = time.perf_counter()
 
     n_a = instance.n_robots
+    # a fresh SeedSequence each stage: every decomposition's GAs draw the same streams
     streams = np.random.SeedSequence(seed).spawn(n_a)
-    rank = None
-    if warm_start is not None:
-        rank = np.empty(instance.n_tasks, dtype=np.int64)
-        flat = [t for r in warm_start.routes for t in r]
-        rank[flat] = np.arange(len(flat))
     nonempty = [i for i in range(n_a) if len(dec.tasks_of_robot[i])]
-    use_pool = executor is not None or (n_jobs != 1 and instance.n_tasks >= min_tasks)
-    if executor is not None:
-        workers = executor_workers(executor)
-    else:
-        workers = n_workers(n_jobs) if use_pool else 1
-    if time_limit is not None:
-        left = time_limit - (t_alg - t_start)
+    crits = list(crits)
+    if deadline is not None:
+        left = deadline - t_alg
         share = max(left, 1e-3) * min(workers, max(1, len(nonempty))) / max(1, len(nonempty))
         crits.append(MaxRuntime(share))
     stop: Criterion = crits[0] if len(crits) == 1 else MultipleCriteria(tuple(crits))
@@ -366,7 +379,7 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
     t_balancing = t_alg - t_bal
     rounds = 0
     # with a time limit the first GAs had the whole share: no time is left for more rounds
-    while balanced and time_limit is None and rounds < REBALANCE_ROUNDS:
+    while balanced and deadline is None and rounds < REBALANCE_ROUNDS:
         t0 = time.perf_counter()
         none = np.zeros(0, dtype=np.int64)
         tours = [dec.tasks_of_robot[i][run_of[i].order] if i in run_of else none
@@ -394,52 +407,111 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
         nfe += sum(r.nfe for r in more)
     nonempty = sorted(run_of)
     runs = [run_of[i] for i in nonempty]
-
     routes: list[list[int]] = [[] for _ in range(n_a)]
     for i, run in zip(nonempty, runs, strict=True):
         routes[i] = dec.tasks_of_robot[i][run.order].tolist()
+    if balanced:
+        balance_info = {"balance_moves": bal_moves, "balance_rounds": rounds, **balance_info}
+    return _Stage(dec, nonempty, runs, routes, int(nfe), backend, t_balancing, t_end - t_alg,
+                  balance_info)
+
+
+def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
+         warm_start: Solution | None) -> Result:
+    """``SPEC.run``: :func:`solve_clustered_ga` with a checked budget and options."""
+    t_start = time.perf_counter()
+    seed, time_limit, n_jobs = budget.seed, budget.time_limit, budget.n_jobs
+    prm = as_params(opts.params)
+    min_tasks = opts.parallel_min_tasks
+    executor = opts.executor
+
+    if opts.stop is not None:
+        base: Criterion = opts.stop
+        rule_source = "option stop"
+    else:
+        base, rule_source = default_rule()
+    crits: list[Criterion] = [base]
+    if opts.max_iterations is not None:
+        crits.append(MaxIterations(opts.max_iterations))
+    if opts.no_improvement is not None:
+        crits.append(NoImprovement(opts.no_improvement))
+
+    # best: each of BEST_OF decomposed exactly as when named alone, then its whole stage
+    names = BEST_OF if opts.decomposition == "best" else (opts.decomposition,)
+    decs = [decompose(instance, seed, method=m, n_init=opts.n_init) for m in names]
+    balanced = opts.balance if opts.balance is not None else instance.objective != "sum"
+    rank = None
+    if warm_start is not None:
+        rank = np.empty(instance.n_tasks, dtype=np.int64)
+        flat = [t for r in warm_start.routes for t in r]
+        rank[flat] = np.arange(len(flat))
+    use_pool = executor is not None or (n_jobs != 1 and instance.n_tasks >= min_tasks)
+    if executor is not None:
+        workers = executor_workers(executor)
+    else:
+        workers = n_workers(n_jobs) if use_pool else 1
+    stages: list[_Stage] = []
+    for j, dec in enumerate(decs):
+        deadline = None
+        if time_limit is not None:
+            # of what is left, an equal part for each stage still to run: under best the first
+            # gets half, the second the rest (with what the first did not use)
+            now = time.perf_counter()
+            deadline = now + (t_start + time_limit - now) / (len(decs) - j)
+        stages.append(_stage(instance, dec, seed=seed, balanced=balanced, crits=crits, prm=prm,
+                             deadline=deadline, rank=rank, executor=executor,
+                             use_pool=use_pool, workers=workers))
+    costs = ([evaluate(instance, Solution(st.routes)).cost for st in stages] if len(stages) > 1
+             else [0.0])
+    # the cheaper routes, ties to the first (kmeans)
+    kept = stages[min(range(len(stages)), key=lambda j: (costs[j], j))]
+    dec, runs, routes = kept.dec, kept.runs, kept.routes
+
     sizes = [len(t) for t in dec.tasks_of_robot]
     iters = [r.iterations for r in runs]
     info = {
-        "n_clusters": n_a,
-        "nonempty_clusters": len(nonempty),
+        "n_clusters": instance.n_robots,
+        "nonempty_clusters": len(kept.nonempty),
         "max_cluster_size": max(sizes, default=0),
         "min_cluster_size": min(sizes, default=0),
         "ga_iterations_total": int(sum(iters)),
         "ga_iterations_max": int(max(iters, default=0)),
-        "nfe": int(nfe),
-        "backend": backend,
+        "nfe": kept.nfe,
+        "backend": kept.backend,
         "termination": rule_source,
-        "stopped_by_time": any(r.stopped_by == "MaxRuntime" for r in runs),
+        "stopped_by_time": any(r.stopped_by == "MaxRuntime" for st in stages for r in st.runs),
         "population": prm.population,
         "balanced": balanced,
         # which clusters these are: under decomposition=best, kmeans' or robots'
         "decomposition": dec.chosen,
+        **kept.balance_info,
     }
-    if dec.estimates:
-        info["decomposition_estimates"] = dict(dec.estimates)
-        info["decomposition_estimate_s"] = dec.estimating_s
-    if balanced:
-        info["balance_moves"] = bal_moves
-        info["balance_rounds"] = rounds
-        info["balance_estimate_before"] = bal.makespan_before
-        info["balance_estimate_after"] = bal.makespan_after
+    if len(stages) > 1:
+        info["decomposition_costs"] = {st.dec.chosen: float(c)
+                                       for st, c in zip(stages, costs, strict=True)}
+        info["decomposition_seconds"] = {
+            st.dec.chosen: d.clustering_s + d.assigning_s + st.balancing_s + st.algorithm_s
+            for st, d in zip(stages, decs, strict=True)}
     if warm_start is not None:
-        # the warm start orders the tasks inside each cluster, but the clusters are k-means':
-        # a warm start that crosses them can be cheaper than every route the GA may find
+        # the warm start orders the tasks inside each cluster, but the clusters are the
+        # decomposition's: a warm start that crosses them can be cheaper than every route the
+        # GA may find
         ours, warm = evaluate(instance, Solution(routes)), evaluate(instance, warm_start)
         info["kept_warm_start"] = bool(warm.cost < ours.cost)
         if info["kept_warm_start"]:
             routes = [list(r) for r in warm_start.routes]
+    stage_times = {"clustering": sum(d.clustering_s for d in decs),
+                   "assigning": sum(d.assigning_s for d in decs)}
+    if balanced:
+        stage_times["balancing"] = sum(st.balancing_s for st in stages)
+    stage_times["algorithm"] = sum(st.algorithm_s for st in stages)
     return Result(
         method="clustered-ga",
         status=Status.FEASIBLE,
         solution=Solution(routes),
         runtime_s=time.perf_counter() - t_start,
         seed=seed,
-        stage_times={"clustering": dec.clustering_s, "assigning": dec.assigning_s,
-                     **({"balancing": t_balancing} if balanced else {}),
-                     "algorithm": t_end - t_alg},
+        stage_times=stage_times,
         history=_sum_history(runs),
         info=info,
     )
