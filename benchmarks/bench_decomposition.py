@@ -5,7 +5,9 @@ Four parts, each printing one table (costs from ``mrta_opt.evaluate``, through `
 ``uniform``
     clustered-ga with ``decomposition=kmeans``, ``=robots`` and ``=best`` on the Table 1 cases
     and uniform 1,000 / 50 and 10,000 / 500 instances, the three runs of each instance back to
-    back; ``best``'s choice and its estimate's seconds.
+    back; ``best``'s choice (it runs clustered-ga on both and keeps the cheaper routes, so its
+    cost should be the smaller of the two columns: a row where it is not says so) and its time
+    against kmeans'.
 ``layouts``
     Real layouts: the national TSP city sets in benchmarks/data (ja9847, zi929, lu980, uy734;
     those missing are skipped) and synthetic ones (Gaussian "city" blobs of Pareto-distributed
@@ -92,11 +94,11 @@ def _summary(label: str, ratios: list[float]) -> str:
 def part_uniform(seeds: list[int]) -> None:
     print("\n## uniform: clustered-ga, kmeans vs robots vs best (cost from evaluate; seconds)")
     print(f"{'instance':<26} {'kmeans':>10} {'robots':>10} {'best':>10} {'chosen':>7} "
-          f"{'r/k':>6} {'b/k':>6} {'t_k':>6} {'t_r':>6} {'t_b':>6} {'t_est':>6}")
+          f"{'r/k':>6} {'b/k':>6} {'t_k':>6} {'t_r':>6} {'t_b':>6} {'tb/tk':>6}")
     cases = [(paper_case(c, s), s) for c in (1, 2, 3, 4, 5) for s in seeds]
     cases += [(uniform(1000, 50, seed=s), s) for s in seeds]
     cases += [(uniform(10000, 500, seed=seeds[0]), seeds[0])]
-    ratios, best_ratios = [], []
+    ratios, best_ratios, time_ratios = [], [], []
     for inst, s in cases:
         ck, tk = _run(inst, "clustered-ga", s, decomposition="kmeans")
         cr, tr = _run(inst, "clustered-ga", s, decomposition="robots")
@@ -104,20 +106,24 @@ def part_uniform(seeds: list[int]) -> None:
         chosen = str(info["decomposition"])
         ratios.append(cr / ck)
         best_ratios.append(cb / ck)
-        # best serves the chosen decomposition's clusters to the same GAs: the same cost
-        same = "" if cb == {"kmeans": ck, "robots": cr}[chosen] else "  (not the chosen's cost)"
+        time_ratios.append(tb / tk)
+        # best runs both and keeps the cheaper: its cost is the smaller of the two runs'
+        same = "" if cb == min(ck, cr) else "  (not the smaller of the two)"
         print(f"{inst.name:<26} {ck:>10.1f} {cr:>10.1f} {cb:>10.1f} {chosen:>7} "
               f"{cr / ck:>6.3f} {cb / ck:>6.3f} {tk:>6.1f} {tr:>6.1f} {tb:>6.1f} "
-              f"{float(info['decomposition_estimate_s']):>6.2f}{same}", flush=True)
+              f"{tb / tk:>6.2f}{same}", flush=True)
     print(_summary("robots / kmeans", ratios))
     print(_summary("best / kmeans", best_ratios))
+    print(f"best's time / kmeans' time: geometric mean "
+          f"{np.exp(np.mean(np.log(time_ratios))):.2f}, {min(time_ratios):.2f}-"
+          f"{max(time_ratios):.2f}")
 
 
 def part_layouts(seeds: list[int], which: str = "all") -> None:
     print("\n## layouts: robots at random cities (1 per 20), open routes, default cap")
     print(f"{'instance':<22} {'ga-kmeans':>11} {'ga-robots':>11} {'ga-best':>11} {'chosen':>7} "
           f"{'ls':>11} {'ls-robots':>11} {'gak/ls':>7} {'gar/ls':>7} {'gab/ls':>7} {'t_gak':>6} "
-          f"{'t_gar':>6} {'t_gab':>6} {'t_est':>6} {'t_ls':>6} {'t_lsr':>6}")
+          f"{'t_gar':>6} {'t_gab':>6} {'t_ls':>6} {'t_lsr':>6}")
     insts = [national(n, s) for n in NATIONAL for s in seeds[:1]]
     if which == "all":
         insts += [blobs(2000, 100, s) for s in seeds] + [blobs(10000, 500, seeds[0])]
@@ -134,8 +140,7 @@ def part_layouts(seeds: list[int], which: str = "all") -> None:
         print(f"{inst.name:<22} {gk:>11.0f} {gr:>11.0f} {gb:>11.0f} "
               f"{info['decomposition']!s:>7} {ls:>11.0f} {lr:>11.0f} "
               f"{gk / ls:>7.3f} {gr / ls:>7.3f} {gb / ls:>7.3f} {tgk:>6.1f} {tgr:>6.1f} "
-              f"{tgb:>6.1f} {float(info['decomposition_estimate_s']):>6.2f} {tls:>6.1f} "
-              f"{tlr:>6.1f}"
+              f"{tgb:>6.1f} {tls:>6.1f} {tlr:>6.1f}"
               + ("" if best == ls else f"  (vs the better ls: {gr / best:.3f})"), flush=True)
     missing = [n for n in NATIONAL if not (DATA / f"{n}.tsp").exists()]
     if missing:
