@@ -99,6 +99,8 @@ def part_uniform(seeds: list[int]) -> None:
     cases += [(uniform(1000, 50, seed=s), s) for s in seeds]
     cases += [(uniform(10000, 500, seed=seeds[0]), seeds[0])]
     ratios, best_ratios, time_ratios = [], [], []
+    # one untimed run first: the first solve pays imports and compilation, not a decomposition
+    solve(cases[0][0], "clustered-ga", seed=0, max_iterations=5)
     for inst, s in cases:
         ck, tk = _run(inst, "clustered-ga", s, decomposition="kmeans")
         cr, tr = _run(inst, "clustered-ga", s, decomposition="robots")
@@ -110,7 +112,7 @@ def part_uniform(seeds: list[int]) -> None:
         # best runs both and keeps the cheaper: its cost is the smaller of the two runs'
         same = "" if cb == min(ck, cr) else "  (not the smaller of the two)"
         print(f"{inst.name:<26} {ck:>10.1f} {cr:>10.1f} {cb:>10.1f} {chosen:>7} "
-              f"{cr / ck:>6.3f} {cb / ck:>6.3f} {tk:>6.1f} {tr:>6.1f} {tb:>6.1f} "
+              f"{cr / ck:>6.3f} {cb / ck:>6.3f} {tk:>6.2f} {tr:>6.2f} {tb:>6.2f} "
               f"{tb / tk:>6.2f}{same}", flush=True)
     print(_summary("robots / kmeans", ratios))
     print(_summary("best / kmeans", best_ratios))
