@@ -1058,12 +1058,26 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
 
 
 @numba.njit(cache=True)
+def _skip_state(neigh, n_t, n_a):
+    """What the descents' skipping carries from one call of :func:`_search` to the next:
+    ``lastmod``, ``lasttest``, ``clock``, ``marked``, ``dirty`` and the reverse lists. Every
+    route counts as changed at the first descent (``marked`` 0)."""
+    rev_ptr, rev_idx = _reverse_lists(neigh, n_t + n_a)
+    return (np.ones(n_a, dtype=np.int64), np.zeros(n_t, dtype=np.int64),
+            np.ones(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros(n_t, dtype=np.bool_), rev_ptr, rev_idx)
+
+
+@numba.njit(cache=True)
 def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, ruin_min,
-            ruin_max, threshold, merge_share, state, best_rt, best_rl, pts, prune, scale):
+            ruin_max, threshold, merge_share, state, best_rt, best_rl, pts, prune, scale, skip):
     """Run ``n_iter`` rounds of ruin-recreate + descent from ``rt``, continuing ``state``.
 
     ``state`` = [rounds done, total rounds, best cost, current cost, descended]. ``rt``/``rl``
     hold the current route set on entry and exit; ``best_rt``/``best_rl`` the best seen.
+    ``skip`` (:func:`_skip_state`) carries the descents' timestamps across calls: a call
+    starts from a local optimum, so without them its first descent would try every pair
+    again and find nothing: the same routes, in less time (benchmarks/README.md).
     """
     route_of = np.zeros(n_t, dtype=np.int64)
     pos_of = np.zeros(n_t, dtype=np.int64)
@@ -1072,13 +1086,8 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
     b1 = np.empty(width, dtype=np.int64)
     b2 = np.empty(width, dtype=np.int64)
     removed = np.empty(n_t, dtype=np.int64)
-    lastmod = np.ones(n_a, dtype=np.int64)
-    lasttest = np.zeros(n_t, dtype=np.int64)
-    clock = np.ones(1, dtype=np.int64)
+    lastmod, lasttest, clock, marked, dirty, rev_ptr, rev_idx = skip
     order = np.arange(n_t)
-    rev_ptr, rev_idx = _reverse_lists(neigh, n_t + n_a)
-    dirty = np.zeros(n_t, dtype=np.bool_)
-    marked = np.zeros(1, dtype=np.int64)  # every route counts as changed at the first descent
     keep_rt = rt.copy()
     keep_rl = rl.copy()
     cur = state[3]
@@ -1226,6 +1235,7 @@ def improve_routes(
     state = np.array([0.0, 0.0 if anytime else float(rounds), start, start, 0.0])
     flags = search_flags(instance, p)
     threshold = p.threshold(n_t, anytime)
+    skip = _skip_state(neigh, n_t, n_a)
     # the recreate skips far routes by their boxes where a leg is at least the box distance
     prune = np.int64(_PRUNE.get(instance.metric, 0))
     pts = _node_points(instance) if prune else np.zeros((0, 2))
@@ -1234,7 +1244,7 @@ def improve_routes(
     with interrupt.restore_ctrl_c():
         _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,
                 p.ruin_min, p.ruin_max, threshold, p.merge_share, state, best_rt,
-                best_rl, pts, prune, scale)
+                best_rl, pts, prune, scale, skip)
     descent = float(state[3])
     done = 0
     trace: list[tuple[int, float]] = [(0, float(state[2]))]
@@ -1257,7 +1267,7 @@ def improve_routes(
         with interrupt.restore_ctrl_c():
             _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng,
                     step, p.ruin_min, p.ruin_max, threshold, p.merge_share, state,
-                    best_rt, best_rl, pts, prune, scale)
+                    best_rt, best_rl, pts, prune, scale, skip)
         done += step
         trace.append((done, float(state[2])))
     best = RouteState(best_rt, best_rl)
