@@ -152,3 +152,24 @@ def test_with_revalidates() -> None:
     assert inst.with_(return_to_start=True).return_to_start
     with pytest.raises(InfeasibleInstanceError):
         inst.with_(max_tasks_per_robot=1)
+
+
+@pytest.mark.parametrize("metric", ["euclidean", "manhattan", "geo", "matrix"])
+def test_node_costs_are_the_full_matrix_cut_to_the_nodes(metric: str) -> None:
+    """node_costs(robots, tasks) is full_costs() restricted to those starts then those tasks,
+    in the order given, on a metric and on an asymmetric matrix."""
+    rng = np.random.default_rng(4)
+    robots, tasks = rng.uniform(0, 50, (3, 2)), rng.uniform(0, 50, (9, 2))
+    if metric == "matrix":
+        m = rng.uniform(1, 9, (12, 12))
+        np.fill_diagonal(m, 0.0)
+        inst = Instance(3, 9, travel_costs=m)
+    else:
+        inst = Instance(robots, tasks, travel_costs=metric)
+    r, t = [2, 0], [5, 1, 8]
+    nodes = np.array([2, 0, 3 + 5, 3 + 1, 3 + 8])
+    expect = inst.full_costs()[np.ix_(nodes, nodes)]
+    got = inst.node_costs(r, t)
+    assert got.shape == (5, 5)
+    assert np.allclose(got, expect, rtol=1e-12, atol=0)
+    assert np.all(np.diag(got) == 0.0)

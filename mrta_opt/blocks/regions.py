@@ -15,7 +15,7 @@ order, so the routes are the same for any number of workers, local or remote.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -27,9 +27,29 @@ from mrta_opt.core.workers import map_jobs
 
 __all__ = ["RegionJob", "improve_in_regions", "region_of_robots", "run_region"]
 
-#: One region's work: its sub-instance, its routes in the sub-instance's task numbering, the
-#: entropy of its random stream, the search settings and the seconds it may use (None: no cap).
-RegionJob = tuple[Instance, list[list[int]], tuple[int, ...], LSParams, float | None]
+@dataclass(frozen=True)
+class RegionJob:
+    """One region's work, as it travels to a process or a Dask worker.
+
+    Attributes
+    ----------
+    instance
+        The region's sub-instance: its robots and their tasks.
+    routes
+        Its routes, in the sub-instance's task numbering.
+    entropy
+        The entropy of its random stream (``SeedSequence(list(entropy))``).
+    params
+        The search settings.
+    seconds
+        The seconds it may use; ``None``: no cap.
+    """
+
+    instance: Instance
+    routes: list[list[int]]
+    entropy: tuple[int, ...]
+    params: LSParams
+    seconds: float | None
 
 
 def region_of_robots(instance: Instance, routes: Sequence[Sequence[int]], n_regions: int,
@@ -70,9 +90,8 @@ def _sub_instance(instance: Instance, robots: NDArray[np.int64],
     common: dict[str, Any] = {"max_tasks_per_robot": cap,
                               "return_to_start": instance.return_to_start}
     if isinstance(instance.travel_costs, np.ndarray):
-        nodes = np.concatenate([robots, instance.n_robots + tasks])
         return Instance(len(robots), len(tasks),
-                        travel_costs=instance.travel_costs[np.ix_(nodes, nodes)], **common)
+                        travel_costs=instance.node_costs(robots, tasks), **common)
     return Instance(instance.robots[robots], instance.tasks[tasks],
                     travel_costs=instance.metric, **common)
 
@@ -82,10 +101,9 @@ def run_region(job: RegionJob) -> tuple[list[list[int]], dict[str, Any]]:
     run it); the routes and :func:`~mrta_opt.blocks.localsearch.improve_routes`' counters."""
     import time
 
-    sub, routes, entropy, params, seconds = job
-    deadline = None if seconds is None else time.perf_counter() + seconds
-    rng = np.random.default_rng(np.random.SeedSequence(list(entropy)))
-    return improve_routes(sub, routes, rng, params, deadline=deadline)
+    deadline = None if job.seconds is None else time.perf_counter() + job.seconds
+    rng = np.random.default_rng(np.random.SeedSequence(list(job.entropy)))
+    return improve_routes(job.instance, job.routes, rng, job.params, deadline=deadline)
 
 
 def improve_in_regions(
@@ -141,8 +159,7 @@ def improve_in_regions(
     labels = region_of_robots(instance, start, n_regions, seed)
     k = int(labels.max(initial=0)) + 1
     if k == 1:
-        one: RegionJob = (instance, start, (seed, 3, 0), params, seconds)
-        out, stats = run_region(one)
+        out, stats = run_region(RegionJob(instance, start, (seed, 3, 0), params, seconds))
         return out, {"regions": 1, "region_sizes": [instance.n_tasks],
                      "region_rounds": [stats["iterations"]], "repair": stats}
     anytime = params.ils_iterations is None and seconds is not None
@@ -162,8 +179,8 @@ def improve_in_regions(
         sub_routes = [[local[t] for t in start[i]] for i in robots]
         share = params if anytime else replace(
             params, ils_iterations=-(-total * len(tasks) // instance.n_tasks))
-        jobs.append((_sub_instance(instance, robots, tasks), sub_routes, (seed, 3, g), share,
-                     region_seconds))
+        jobs.append(RegionJob(_sub_instance(instance, robots, tasks), sub_routes, (seed, 3, g),
+                              share, region_seconds))
         members.append((robots, tasks))
     results = map_jobs(run_region, jobs, n_jobs=n_jobs, executor=executor)
     merged = [list(r) for r in start]

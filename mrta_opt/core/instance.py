@@ -339,6 +339,19 @@ class Instance:
             out = metric_pairs(self.metric, pts[a], pts[b])
         return np.where(a == b, 0.0, out)
 
+    def node_costs(self, robots: ArrayLike, tasks: ArrayLike) -> NDArray[np.float64]:
+        """The costs among some robots' starts and some tasks, as the ``travel_costs`` matrix of
+        the instance cut down to them: starts first (in the order given), then the tasks;
+        square, of side ``len(robots) + len(tasks)``, 0 on the diagonal. A matrix's entries,
+        or the metric on the coordinates (:meth:`leg_costs`)."""
+        nodes = np.concatenate([np.asarray(robots, dtype=np.int64).ravel(),
+                                self.n_robots + np.asarray(tasks, dtype=np.int64).ravel()])
+        if isinstance(self.travel_costs, np.ndarray):
+            block = np.array(self.travel_costs[np.ix_(nodes, nodes)], dtype=np.float64)
+            np.fill_diagonal(block, 0.0)
+            return block
+        return self.leg_costs(nodes[:, None], nodes[None, :])
+
     def full_costs(self) -> NDArray[np.float64]:
         """The ``(N_a + N_t)`` square matrix of every leg's cost, starts first then tasks, as
         in a ``travel_costs`` matrix (a new array; for a metric, built from the coordinates)."""

@@ -142,32 +142,57 @@ class ClusteredGAOptions(Options):
         "objective asks (None: under the makespan objectives; under sum no task moves)")
 
 
-def _route_job(
-    start: NDArray[np.float64] | None,
-    points: NDArray[np.float64] | None,
-    metric: str,
-    costs: NDArray[np.float64] | None,
-    seed_seq: np.random.SeedSequence,
-    params: GAParams,
-    stop: Criterion,
-    closed: bool,
-    init: NDArray[np.int64] | None,
-) -> RouteGAResult:
-    # a metric's local matrix is built here, in the worker: a job carries the cluster's
-    # coordinates (16 bytes a task), not its (m+1)^2 costs; a matrix's block comes cut
+@dataclass(frozen=True)
+class RouteJob:
+    """One cluster's GA, as it travels to a process or a Dask worker.
+
+    Attributes
+    ----------
+    start, points
+        The robot's start and its cluster's tasks' coordinates, on a metric (``None`` on a
+        matrix): the worker builds the local matrix, so a job carries 16 bytes a task rather
+        than its ``(m + 1)^2`` costs.
+    metric
+        The metric's name, or ``"matrix"``.
+    costs
+        On a matrix, the cluster's block, the start first (:meth:`Instance.node_costs`);
+        ``None`` on a metric.
+    seed_seq
+        The cluster's random stream.
+    params, stop
+        The GA's settings and its stopping rule.
+    closed
+        Whether the route returns to its start.
+    init
+        The initial order, or ``None``.
+    """
+
+    start: NDArray[np.float64] | None
+    points: NDArray[np.float64] | None
+    metric: str
+    costs: NDArray[np.float64] | None
+    seed_seq: np.random.SeedSequence
+    params: GAParams
+    stop: Criterion
+    closed: bool
+    init: NDArray[np.int64] | None
+
+
+def _route_job(job: RouteJob) -> RouteGAResult:
+    costs = job.costs
     if costs is None:
-        assert start is not None and points is not None
-        costs = local_costs(start, points, metric)
-    return solve_route(None, None, np.random.default_rng(seed_seq), params=params, stop=stop,
-                       closed=closed, init=init, costs=costs)
+        assert job.start is not None and job.points is not None
+        costs = local_costs(job.start, job.points, job.metric)
+    return solve_route(None, None, np.random.default_rng(job.seed_seq), params=job.params,
+                       stop=job.stop, closed=job.closed, init=job.init, costs=costs)
 
 
-def _run_batch(jobs: Sequence[tuple[Any, ...]], stop_token: str | None = None,
+def _run_batch(jobs: Sequence[RouteJob], stop_token: str | None = None,
                packed: bool = False) -> list[Any]:
     # in a worker process, a Ctrl-C of the parent arrives through the token
     # (mrta_opt.core.interrupt)
     with interrupt.watching(stop_token):
-        runs = [_route_job(*job) for job in jobs]
+        runs = [_route_job(job) for job in jobs]
     return [_pack(r) for r in runs] if packed else runs
 
 
@@ -202,27 +227,26 @@ def _chunks(items: list[Any], n: int) -> list[list[Any]]:
 
 def _jobs(instance: Instance, dec: Decomposition, robots: Sequence[int],
           inits: Sequence[NDArray[np.int64] | None], streams: Sequence[np.random.SeedSequence],
-          prm: GAParams, stop: Criterion) -> list[tuple[Any, ...]]:
-    """One :func:`_route_job` argument tuple per robot of ``robots``: its cluster's coordinates
-    (a metric) or its block of the matrix, its cluster's stream, its initial order."""
-    n_a = instance.n_robots
-    matrix = instance.travel_costs if isinstance(instance.travel_costs, np.ndarray) else None
+          prm: GAParams, stop: Criterion) -> list[RouteJob]:
+    """One :class:`RouteJob` per robot of ``robots``: its cluster's coordinates (a metric) or
+    its block of the matrix, its cluster's stream, its initial order."""
+    matrix = isinstance(instance.travel_costs, np.ndarray)
     jobs = []
     for i, init in zip(robots, inits, strict=True):
         ts = dec.tasks_of_robot[i]
-        if matrix is not None:
+        stream = streams[int(dec.cluster_of_robot[i])]
+        closed = instance.return_to_start
+        if matrix:
             # the cluster's block only: the robot's start, then its tasks, legs as travelled
-            nodes = np.concatenate(([i], n_a + ts))
-            where: tuple[Any, ...] = (None, None, "matrix",
-                                      np.ascontiguousarray(matrix[np.ix_(nodes, nodes)]))
+            jobs.append(RouteJob(None, None, "matrix", instance.node_costs([i], ts), stream,
+                                 prm, stop, closed, init))
         else:
-            where = (instance.robots[i], instance.tasks[ts], instance.metric, None)
-        jobs.append((*where, streams[int(dec.cluster_of_robot[i])], prm, stop,
-                     instance.return_to_start, init))
+            jobs.append(RouteJob(instance.robots[i], instance.tasks[ts], instance.metric, None,
+                                 stream, prm, stop, closed, init))
     return jobs
 
 
-def _execute(jobs: list[tuple[Any, ...]], executor: Any, use_pool: bool, workers: int
+def _execute(jobs: list[RouteJob], executor: Any, use_pool: bool, workers: int
              ) -> tuple[list[RouteGAResult], str]:
     """The GAs of ``jobs``, in order: on ``executor``, a local loky pool, or in-process."""
     if executor is not None:
