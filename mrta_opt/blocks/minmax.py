@@ -7,6 +7,18 @@ rounding. The search compares route sets lexicographically: first the instance's
 (``Instance.objective_value`` of total length and longest route), then the total length, so a
 move on a route that is not the longest still counts when it shortens the total without
 lengthening the longest.
+
+Scale (issue 15): up to :data:`~mrta_opt.blocks.localsearch.DENSE_MAX_NODES` nodes
+(``N_t + 2 N_a``) the search reads the dense matrices as it always did. Above, nothing of size
+``N_t x N_t`` is built: the legs are computed from the coordinates (or read from the caller's
+matrix) a row at a time, the rows kept in a bounded cache (:data:`ROW_CACHE_BYTES`), and the
+search is *granular*: a task's moves go only to the routes of its :data:`NEAR_TASKS` nearest
+tasks and of its :data:`NEAR_STARTS` nearest starts
+(:func:`~mrta_opt.blocks.localsearch.neighbour_lists`, a KD-tree), each new edge touching a
+neighbour; a route whose moves all failed is not scanned again until a route near it changes,
+and the ruin's nearest tasks come from the same lists. With complete lists (every task and
+start a neighbour) the granular search takes the same moves as the dense one, so the same
+routes (tested on small instances); with the short lists it is a different, cheaper search.
 """
 
 from __future__ import annotations
@@ -15,11 +27,12 @@ import itertools
 import math
 import time
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
+from mrta_opt.blocks.localsearch import DENSE_MAX_NODES, neighbour_lists
 from mrta_opt.core.instance import Instance
 
 __all__ = ["balanced_greedy", "closing_legs", "improve_minmax", "iterated_minmax", "route_lengths",
@@ -35,8 +48,48 @@ def closing_legs(instance: Instance) -> NDArray[np.float64]:
     return np.asarray(instance.task_robot).T
 
 
+#: Tasks (and starts) a task's moves look at in the granular search above the threshold.
+NEAR_TASKS = 8
+NEAR_STARTS = 3
+#: The bounded cache of rows of computed legs (each ``8 N_t`` bytes), cleared when full.
+ROW_CACHE_BYTES = 256 * 2**20
+_RUIN_MAX = 15  # most tasks one ruin takes out
+
+
+def lazy_legs(instance: Instance) -> bool:
+    """Whether the search computes its legs (and goes granular) instead of reading the dense
+    ``N_t x N_t`` matrix: above :data:`DENSE_MAX_NODES` nodes, ``N_t + 2 N_a``."""
+    return instance.n_tasks + 2 * instance.n_robots > DENSE_MAX_NODES
+
+
+def _one_route(instance: Instance, i: int, r: Sequence[int]) -> NDArray[np.float64]:
+    """Robot ``i``'s legs along ``r`` in order (the start's first, then the closing leg when
+    routes return), computed pairwise: nothing of size ``N_t^2``."""
+    n_a = instance.n_robots
+    nodes = [i, *(n_a + t for t in r)]
+    if instance.return_to_start:
+        nodes.append(i)
+    a = np.asarray(nodes, dtype=np.int64)
+    return instance.leg_costs(a[:-1], a[1:])
+
+
+def _summed(instance: Instance, i: int, r: Sequence[int]) -> float:
+    """Route ``r``'s length summed in :func:`route_lengths`' order, from computed legs."""
+    if not r:
+        return 0.0
+    legs = _one_route(instance, i, r).tolist()
+    inner = legs[1:len(r)]
+    total = float(legs[0]) + sum(inner)
+    if instance.return_to_start:
+        total += float(legs[-1])
+    return total
+
+
 def route_lengths(instance: Instance, routes: Sequence[Sequence[int]]) -> list[float]:
-    """Each robot's route length from the cost matrices."""
+    """Each robot's route length from the cost matrices (above the threshold, from legs
+    computed pairwise: the same floats)."""
+    if lazy_legs(instance):
+        return [_summed(instance, i, r) for i, r in enumerate(routes)]
     c, d = instance.robot_task, instance.task_task
     back = closing_legs(instance) if instance.return_to_start else None
     out = []
@@ -58,11 +111,14 @@ def shortest_order(instance: Instance, robot: int, tasks: Sequence[int]) -> list
     m = len(t)
     if m <= 1:
         return t
-    d = instance.task_task[np.ix_(t, t)]
+    n_a = instance.n_robots
+    nodes = n_a + np.asarray(t, dtype=np.int64)
+    d = instance.leg_costs(nodes[:, None], nodes[None, :])  # the m x m block, no N_t^2 array
+    from_start = instance.leg_costs(robot, nodes)
     dp = np.full((1 << m, m), np.inf)
     parent = np.full((1 << m, m), -1, dtype=np.int64)
     for j in range(m):
-        dp[1 << j, j] = instance.robot_task[robot, t[j]]
+        dp[1 << j, j] = from_start[j]
     for s in range(1, 1 << m):
         row = dp[s]
         if not np.isfinite(row).any():
@@ -77,7 +133,7 @@ def shortest_order(instance: Instance, robot: int, tasks: Sequence[int]) -> list
                 parent[s | 1 << j, j] = i
     end = dp[(1 << m) - 1].copy()
     if instance.return_to_start:
-        end += closing_legs(instance)[robot, t]
+        end += instance.leg_costs(nodes, robot)
     j, s = int(np.argmin(end)), (1 << m) - 1
     order = []
     while j >= 0:
@@ -93,32 +149,71 @@ def balanced_greedy(instance: Instance) -> list[list[int]]:
     At each step, over every robot under the cap and every unassigned task, the pair whose
     robot's route would end soonest once the task is appended (closing leg included for closed
     routes) is taken; ties go to the lower robot, then the lower task. Deterministic.
+
+    Each robot's best task is kept and found again only when it changes: for the robot that
+    took a task, and for the robots whose best task it was (their other candidates are as they
+    were), so a step costs ``O(N_t)`` per robot updated rather than ``O(N_t N_a)``; the same
+    pairs as a full scan. Above :data:`DENSE_MAX_NODES` nodes the rows of legs are computed as
+    they are needed (``O(N_t)`` memory each) instead of read from the dense matrices.
     """
     n_a, n_t, cap = instance.n_robots, instance.n_tasks, instance.cap
-    c, d = instance.robot_task, instance.task_task
-    back = closing_legs(instance) if instance.return_to_start else None
     routes: list[list[int]] = [[] for _ in range(n_a)]
+    if n_t == 0:
+        return routes
+    closed = instance.return_to_start
+    tasks = n_a + np.arange(n_t, dtype=np.int64)
+    if lazy_legs(instance):
+        def from_start(i: int) -> NDArray[np.float64]:
+            return instance.leg_costs(i, tasks)
+
+        def from_task(t: int) -> NDArray[np.float64]:
+            return instance.leg_costs(n_a + t, tasks)
+
+        def home(i: int) -> NDArray[np.float64]:
+            return instance.leg_costs(tasks, i)
+    else:
+        c, d, back = instance.robot_task, instance.task_task, closing_legs(instance)
+
+        def from_start(i: int) -> NDArray[np.float64]:
+            return c[i]
+
+        def from_task(t: int) -> NDArray[np.float64]:
+            return d[t]
+
+        def home(i: int) -> NDArray[np.float64]:
+            return back[i]
     open_len = np.zeros(n_a)  # each route's length without its closing leg
     left = np.ones(n_t, dtype=bool)
+    finish_at = np.full(n_a, np.inf)  # each robot's best finish, inf at the cap
+    best_task = np.zeros(n_a, dtype=np.int64)
+    legs: dict[int, NDArray[np.float64]] = {}  # each robot's row of next legs
+
+    def update(i: int) -> None:
+        if len(routes[i]) >= cap:
+            finish_at[i] = np.inf
+            return
+        if i not in legs:
+            legs[i] = from_start(i) if not routes[i] else from_task(routes[i][-1])
+        finish = open_len[i] + legs[i]
+        if closed:
+            finish = finish + home(i)
+        finish = np.where(left, finish, np.inf)
+        j = int(np.argmin(finish))
+        finish_at[i], best_task[i] = finish[j], j
+
+    for i in range(n_a):
+        update(i)
     for _ in range(n_t):
-        best: tuple[float, int, int] | None = None
-        for i in range(n_a):
-            if len(routes[i]) >= cap:
-                continue
-            leg = c[i] if not routes[i] else d[routes[i][-1]]
-            finish = open_len[i] + leg
-            if back is not None:
-                finish = finish + back[i]
-            finish = np.where(left, finish, np.inf)
-            j = int(np.argmin(finish))
-            if best is None or finish[j] < best[0]:
-                best = (float(finish[j]), i, j)
-        assert best is not None  # N_a * L_t >= N_t, checked by Instance
-        _, i, j = best
-        leg = c[i, j] if not routes[i] else d[routes[i][-1], j]
-        open_len[i] += leg
+        i = int(np.argmin(finish_at))  # the first of equal finishes: the lower robot
+        assert np.isfinite(finish_at[i])  # N_a * L_t >= N_t, checked by Instance
+        j = int(best_task[i])
+        open_len[i] += legs.pop(i)[j]
         routes[i].append(j)
         left[j] = False
+        update(i)
+        for k in np.flatnonzero(best_task == j):
+            if k != i and np.isfinite(finish_at[k]):
+                update(int(k))
     return routes
 
 
@@ -127,6 +222,35 @@ def balanced_greedy(instance: Instance) -> list[list[int]]:
 #: 1,000 Python floats already holds about 32 MB).
 _LIST_TASKS = 1000
 _START = -1  # a route's start (robot i's position) and, as a successor, its end
+_OUT = -1  # the owner of a task the ruin took out, until it is put back
+
+
+class _Rows(dict[int, NDArray[np.float64]]):
+    """Rows of legs computed when first read (``rows[x][y]``, as a matrix is read), kept up
+    to ``limit`` rows, all dropped when full: memory ``O(limit N_t)``, never ``N_t^2``."""
+
+    def __init__(self, row: Callable[[int], NDArray[np.float64]], limit: int) -> None:
+        super().__init__()
+        self.row, self.limit = row, max(1, limit)
+
+    def __missing__(self, x: int) -> NDArray[np.float64]:
+        if len(self) >= self.limit:
+            self.clear()
+        out = self[x] = self.row(x)
+        return out
+
+
+def _lazy_costs(instance: Instance) -> tuple[object, object, object]:
+    n_a, n_t = instance.n_robots, instance.n_tasks
+    tasks = n_a + np.arange(n_t, dtype=np.int64)
+    limit = ROW_CACHE_BYTES // (8 * max(n_t, 1))
+    # a proxy: the rows must not keep the instance alive past the solve (see _costs)
+    inst = weakref.proxy(instance)
+    c = _Rows(lambda i: inst.leg_costs(i, tasks), n_a)
+    d = _Rows(lambda x: inst.leg_costs(n_a + x, tasks), limit)
+    back = (_Rows(lambda i: inst.leg_costs(tasks, i), n_a) if instance.return_to_start
+            else None)
+    return c, d, back
 
 
 _COSTS: list[tuple[weakref.ref[Instance], tuple[object, object, object]]] = []
@@ -136,14 +260,18 @@ def _costs(instance: Instance) -> tuple[object, object, object]:
     """The start, task and closing-leg costs as the search reads them, kept for the last
     instance while it lives (a search is built several times a round, and converting the
     matrices each time cost more than the round on 1,000 tasks); a weak reference, so the
-    lists go with the instance instead of outliving the solve."""
+    lists go with the instance instead of outliving the solve. Above the threshold, rows
+    computed on demand (:class:`_Rows`)."""
     if _COSTS and _COSTS[0][0]() is instance:
         return _COSTS[0][1]
-    small = instance.n_tasks <= _LIST_TASKS
-    back = closing_legs(instance) if instance.return_to_start else None
-    costs = (instance.robot_task.tolist() if small else instance.robot_task,
-             instance.task_task.tolist() if small else instance.task_task,
-             None if back is None else (back.tolist() if small else back))
+    if lazy_legs(instance):
+        costs = _lazy_costs(instance)
+    else:
+        small = instance.n_tasks <= _LIST_TASKS
+        back = closing_legs(instance) if instance.return_to_start else None
+        costs = (instance.robot_task.tolist() if small else instance.robot_task,
+                 instance.task_task.tolist() if small else instance.task_task,
+                 None if back is None else (back.tolist() if small else back))
     _COSTS[:] = [(weakref.ref(instance, lambda _: _COSTS.clear()), costs)]
     return costs
 
@@ -369,6 +497,305 @@ class _Search:
         return False
 
 
+class _Near:
+    """The granular search's lists, from :func:`neighbour_lists` (a KD-tree on coordinates,
+    sorted blocks of a matrix): nothing of size ``N_t^2``."""
+
+    def __init__(self, instance: Instance) -> None:
+        n_t, n_a = instance.n_tasks, instance.n_robots
+        kt = max(0, min(max(NEAR_TASKS, _RUIN_MAX - 1), n_t - 1))
+        ks = max(0, min(NEAR_STARTS, n_a))
+        lists = neighbour_lists(instance, kt, ks)
+        #: each task's nearest tasks, nearest first (the ruin's and the moves' lists)
+        self.ruin = lists[:, :kt]
+        near = lists[:, :min(NEAR_TASKS, kt)].tolist()
+        self.tasks: list[list[int]] = near
+        self.task_sets: list[set[int]] = [set(x) for x in near]
+        #: each task's nearest robot starts (robot indices)
+        self.starts: list[list[int]] = (lists[:, kt:] - n_t).tolist()
+        #: the tasks that list task t, and that list robot i's start
+        self.listed_by: list[list[int]] = [[] for _ in range(n_t)]
+        self.start_sets: list[set[int]] = [set() for _ in range(n_a)]
+        for t in range(n_t):
+            for v in near[t]:
+                self.listed_by[v].append(t)
+            for i in self.starts[t]:
+                self.start_sets[i].add(t)
+
+
+_NEAR: list[tuple[weakref.ref[Instance], _Near]] = []
+
+
+def _near(instance: Instance) -> _Near:
+    """:class:`_Near` for the last instance while it lives (as :func:`_costs`)."""
+    if _NEAR and _NEAR[0][0]() is instance:
+        return _NEAR[0][1]
+    near = _Near(instance)
+    _NEAR[:] = [(weakref.ref(instance, lambda _: _NEAR.clear()), near)]
+    return near
+
+
+class _Granular(_Search):
+    """:class:`_Search` above the threshold: each task's moves go to the routes of its nearest
+    tasks and starts (:class:`_Near`), each new edge touching a neighbour; the routes a move
+    changes are recorded, so the descent rescans only the routes near them. With complete
+    lists it tries the same moves in the same order as :class:`_Search`."""
+
+    def __init__(self, instance: Instance, routes: Sequence[Sequence[int]]) -> None:
+        super().__init__(instance, routes)
+        self.near = _near(instance)
+        self.owner = [0] * instance.n_tasks
+        self.pos = [0] * instance.n_tasks  # each task's place in its route
+        for k, r in enumerate(self.routes):
+            for q, t in enumerate(r):
+                self.owner[t], self.pos[t] = k, q
+        self.changed: set[int] = set()  # routes changed since last read
+
+    def copy(self) -> _Granular:
+        new = object.__new__(_Granular)
+        new.__dict__.update(self.__dict__)
+        new.routes = [list(r) for r in self.routes]
+        new.len = list(self.len)
+        new.owner = list(self.owner)
+        new.pos = list(self.pos)
+        new.changed = set()
+        return new
+
+    def length(self, i: int, r: Sequence[int]) -> float:
+        if not r:
+            return 0.0
+        legs = _one_route(self.inst, i, r).tolist()
+        total = legs[0] + (legs[-1] if self.inst.return_to_start else 0.0)
+        for x in legs[1:len(r)]:
+            total += x
+        return float(total)
+
+    def resum(self, routes: Iterable[int]) -> None:
+        """Lengths summed again as :func:`route_lengths` sums them (what :class:`_Search`
+        starts from), so the granular search sees the dense search's floats."""
+        for k in routes:
+            self.len[k] = _summed(self.inst, k, self.routes[k])
+
+    def _take(self, new: dict[int, list[int]]) -> None:
+        super()._take(new)
+        for k, r in new.items():
+            for q, t in enumerate(r):
+                self.owner[t], self.pos[t] = k, q
+            self.changed.add(k)
+
+    def partners(self, t: int) -> set[int]:
+        """The routes of ``t``'s nearest tasks, and the robots of its nearest starts."""
+        own = self.owner
+        out = {own[v] for v in self.near.tasks[t]}
+        out.update(self.near.starts[t])
+        out.discard(_OUT)
+        return out
+
+    def affected(self, changed: Iterable[int]) -> set[int]:
+        """The routes whose moves may have changed with the routes ``changed``: those, the
+        routes of the tasks that list one of their tasks or their start, and the robots whose
+        starts their tasks list."""
+        near, own = self.near, self.owner
+        out: set[int] = set()
+        for k in changed:
+            out.add(k)
+            out.update(own[v] for v in near.start_sets[k])
+            for t in self.routes[k]:
+                out.update(own[v] for v in near.listed_by[t])
+                out.update(near.starts[t])
+        out.discard(_OUT)
+        return out
+
+    def relocate(self, i: int) -> bool:
+        r = self.routes[i]
+        top, total, cur = self._state()
+        for p, t in enumerate(r):
+            rest = r[:p] + r[p + 1:]
+            out = self.len[i] + self._removal(i, r, p)
+            starts = self.near.starts[t]
+            # the places whose new edges touch a neighbour: next to a near task, or first
+            # after a near start
+            places: dict[int, set[int]] = {i: set()}
+            for v in self.near.tasks[t]:
+                k, q = self.owner[v], self.pos[v]
+                if k == i:
+                    q -= q > p  # its place in rest, t taken out
+                if k != _OUT:
+                    places.setdefault(k, set()).update((q, q + 1))
+            for k in starts:
+                places.setdefault(k, set()).add(0)
+            for k in sorted(places):
+                if k == i:
+                    base = self.len[i]
+                    for q in sorted(places[i]):
+                        if q == p:
+                            continue
+                        new = out + self._insertion(i, rest, q, t)
+                        # one route no shorter, the others as they were: never better
+                        if new >= base:
+                            continue
+                        if self._gains(top, total, cur, {i: new}):
+                            self._take({i: [*rest[:q], t, *rest[q:]]})
+                            return True
+                    continue
+                s = self.routes[k]
+                if len(s) >= self.cap:
+                    continue
+                for q in sorted(places[k]):
+                    new = self.len[k] + self._insertion(k, s, q, t)
+                    if new > self.bar:
+                        continue
+                    if self._gains(top, total, cur, {i: out, k: new}):
+                        self._take({i: rest, k: [*s[:q], t, *s[q:]]})
+                        return True
+        return False
+
+    def _forward(self, i: int, r: Sequence[int]) -> list[float]:
+        """:meth:`_prefix`'s forward sums alone (the tail exchange keeps each tail's
+        direction)."""
+        fwd = [0.0]
+        leg = self.leg
+        for a, b in itertools.pairwise(r):
+            fwd.append(fwd[-1] + leg(i, a, b))
+        return fwd
+
+    def _near_to(self, i: int, x: int) -> set[int]:
+        """The tasks near node ``x`` of robot ``i``'s route: ``x``'s own, or the tasks that
+        list ``i``'s start when ``x`` is the start."""
+        return self.near.task_sets[x] if x != _START else self.near.start_sets[i]
+
+    def tails(self, i: int) -> bool:
+        r = self.routes[i]
+        top, total, cur = self._state()
+        fr = self._forward(i, r)
+        leg, cap, near = self.leg, self.cap, self.near
+        head_r = [0.0] + [leg(i, _START, r[0]) + fr[p - 1] for p in range(1, len(r) + 1)]
+        own, pos = self.owner, self.pos
+        # the cuts (p, q) whose new edges touch a neighbour, by route: r[p - 1] -> s[q] with
+        # s[q] near r[p - 1] (or near i's start, p = 0), or s[q - 1] -> r[p] with r[p] near
+        # s[q - 1] (or near k's start, q = 0)
+        cuts: dict[int, set[tuple[int, int]]] = {}
+        for p in range(len(r) + 1):
+            xr = r[p - 1] if p > 0 else _START
+            for v in self._near_to(i, xr):
+                k = own[v]
+                if k != i and k != _OUT:
+                    cuts.setdefault(k, set()).add((p, pos[v]))
+            if p < len(r):
+                yr = r[p]
+                for x in near.listed_by[yr]:
+                    k = own[x]
+                    if k != i and k != _OUT:
+                        cuts.setdefault(k, set()).add((p, pos[x] + 1))
+                for k in near.starts[yr]:
+                    if k != i:
+                        cuts.setdefault(k, set()).add((p, 0))
+        for k in sorted(cuts):
+            s = self.routes[k]
+            fs = self._forward(k, s)
+            head_s = [0.0] + [leg(k, _START, s[0]) + fs[q - 1] for q in range(1, len(s) + 1)]
+            for p, q in sorted(cuts[k]):
+                if p == len(r) and q == len(s):
+                    continue
+                if p + len(s) - q > cap or q + len(r) - p > cap:
+                    continue
+                xr = r[p - 1] if p > 0 else _START
+                yr = r[p] if p < len(r) else _START
+                tail_r = fr[-1] - fr[p] if p < len(r) else 0.0
+                xs = s[q - 1] if q > 0 else _START
+                ys = s[q] if q < len(s) else _START
+                tail_s = fs[-1] - fs[q] if q < len(s) else 0.0
+                new_i = head_r[p] + leg(i, xr, ys) + tail_s
+                if q < len(s):
+                    new_i += leg(i, s[-1], _START)
+                new_k = head_s[q] + leg(k, xs, yr) + tail_r
+                if p < len(r):
+                    new_k += leg(k, r[-1], _START)
+                if new_i > self.bar or new_k > self.bar:
+                    continue
+                if self._gains(top, total, cur, {i: new_i, k: new_k}):
+                    self._take({i: r[:p] + s[q:], k: s[:q] + r[p:]})
+                    return True
+        return False
+
+    def swap(self, i: int) -> bool:
+        r = self.routes[i]
+        top, total, cur = self._state()
+        leg = self.leg
+        for p, t in enumerate(r):
+            pr = r[p - 1] if p > 0 else _START
+            nr = r[p + 1] if p + 1 < len(r) else _START
+            off_i = leg(i, pr, t) + leg(i, t, nr)
+            # the tasks near t, or that t is near, in other routes
+            by_route: dict[int, set[int]] = {}
+            for u in itertools.chain(self.near.tasks[t], self.near.listed_by[t]):
+                if self.owner[u] not in (i, _OUT):
+                    by_route.setdefault(self.owner[u], set()).add(self.pos[u])
+            for k in sorted(by_route):
+                s = self.routes[k]
+                for q in sorted(by_route[k]):
+                    u = s[q]
+                    ps = s[q - 1] if q > 0 else _START
+                    ns = s[q + 1] if q + 1 < len(s) else _START
+                    new_i = self.len[i] + leg(i, pr, u) + leg(i, u, nr) - off_i
+                    if new_i > self.bar:
+                        continue
+                    new_k = (self.len[k] + leg(k, ps, t) + leg(k, t, ns)
+                             - leg(k, ps, u) - leg(k, u, ns))
+                    if new_k > self.bar:
+                        continue
+                    if self._gains(top, total, cur, {i: new_i, k: new_k}):
+                        self._take({i: [*r[:p], u, *r[p + 1:]], k: [*s[:q], t, *s[q + 1:]]})
+                        return True
+        return False
+
+
+def _descend(s: _Granular, dirty: set[int], deadline: float | None,
+             max_passes: int) -> set[int]:
+    """:func:`improve_minmax`'s passes on a granular search: the routes longest first, but
+    only those in ``dirty`` (a route whose moves all failed leaves it; the routes near a move,
+    and a new longest route, come back), so a pass costs what changed, not ``N_a`` scans.
+    Returns the routes the moves changed."""
+    n_a = s.inst.n_robots
+    touched: set[int] = set()
+    longest = int(np.argmax(s.len)) if n_a else -1
+    for _ in range(max_passes):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        order = sorted(range(n_a), key=lambda i: -s.len[i])
+        moved = False
+        for i in order:
+            if i not in dirty:
+                continue
+            if s.two_opt(i) or s.relocate(i) or s.swap(i) or s.tails(i):
+                moved = True
+                break
+            dirty.discard(i)
+        if not moved:
+            break
+        changed, s.changed = s.changed, set()
+        touched |= changed
+        now = int(np.argmax(s.len))
+        if now != longest:
+            changed.add(now)  # under makespan its moves are priced anew
+            longest = now
+        dirty |= s.affected(changed)
+    return touched
+
+
+def _improve_granular(s: _Granular, routes: Sequence[Sequence[int]], dirty: set[int],
+                      deadline: float | None, max_passes: int) -> _Granular:
+    """:func:`improve_minmax` above the threshold, on ``s`` (built on ``routes``); a new
+    search on ``routes`` when the descent's deltas and sums disagree in the last bits."""
+    start = s.price(s.len)
+    s.changed = set()
+    touched = _descend(s, dirty, deadline, max_passes)
+    if s.better(start, s.price(s.len)):
+        return _Granular(s.inst, routes)  # the deltas and the sums disagreed in the last bits
+    s.resum(touched)
+    return s
+
+
 def improve_minmax(instance: Instance, routes: Sequence[Sequence[int]], *,
                    deadline: float | None = None, max_passes: int = 10_000) -> list[list[int]]:
     """First-improvement descent (2-opt, relocate, swap, tail exchange) on the instance's
@@ -390,6 +817,10 @@ def improve_minmax(instance: Instance, routes: Sequence[Sequence[int]], *,
     max_passes
         At most this many improving moves.
     """
+    if lazy_legs(instance):
+        g = _Granular(instance, routes)
+        return _improve_granular(g, routes, set(range(instance.n_robots)), deadline,
+                                 max_passes).routes
     s = _Search(instance, routes)
     start = s.price(s.len)
     for _ in range(max_passes):
@@ -421,6 +852,84 @@ def _recreate(s: _Search, removed: list[int]) -> None:
         s._take({k: [*s.routes[k][:q], t, *s.routes[k][q:]]})
 
 
+def _recreate_granular(s: _Granular, removed: list[int]) -> None:
+    """:func:`_recreate` over the routes of each task's neighbours (all routes when none of
+    them has room)."""
+    cap = s.cap
+    for t in removed:
+        top, total, _ = s._state()
+        ks = sorted(k for k in s.partners(t) if len(s.routes[k]) < cap)
+        if not ks:
+            ks = list(range(s.inst.n_robots))
+        best: tuple[tuple[float, float], int, int] | None = None
+        for k in ks:
+            r = s.routes[k]
+            if len(r) >= cap:
+                continue
+            for q in range(len(r) + 1):
+                price = s._candidate(top, total, {k: s.len[k] + s._insertion(k, r, q, t)})
+                if best is None or s.better(price, best[0]):
+                    best = (price, k, q)
+        assert best is not None  # N_a * L_t >= N_t, so some route has room
+        _, k, q = best
+        s._take({k: [*s.routes[k][:q], t, *s.routes[k][q:]]})
+
+
+def _iterated_granular(instance: Instance, routes: Sequence[Sequence[int]],
+                       rng: np.random.Generator, rounds: int, deadline: float | None,
+                       stats: dict[str, int] | None) -> list[list[int]]:
+    """:func:`iterated_minmax` above the threshold: the same rounds and random draws on the
+    granular search, the ruin's nearest tasks from the neighbour lists, only the routes a round
+    changed (and those near them) searched again."""
+    n_t, n_a = instance.n_tasks, instance.n_robots
+    first = _Granular(instance, routes)
+    cur = best = _improve_granular(first, routes, set(range(n_a)), deadline, 10_000)
+    if n_t < 2:
+        if stats is not None:
+            stats["rounds"] = 0
+        return cur.routes
+    ruin = cur.near.ruin
+    size = max(2, min(n_t // 4 + 1, _RUIN_MAX))
+    done = 0
+    for _ in range(rounds):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        done += 1
+        trial = cur.copy()
+        longest = int(np.argmax(trial.len))
+        if rng.random() < 0.5 and trial.routes[longest]:
+            seed_task = int(rng.choice(trial.routes[longest]))
+        else:
+            seed_task = int(rng.integers(n_t))
+        k = int(rng.integers(2, size + 1))
+        # the task itself, then its nearest (the dense search's sorted row, itself first)
+        out = [seed_task, *(int(t) for t in ruin[seed_task, :k - 1])]
+        gone = set(out)
+        changed = {trial.owner[t] for t in out}
+        for j in changed:
+            trial.routes[j] = [t for t in trial.routes[j] if t not in gone]
+            for q, t in enumerate(trial.routes[j]):
+                trial.pos[t] = q
+        for t in out:
+            trial.owner[t] = _OUT
+        trial.resum(changed)
+        rng.shuffle(out)
+        trial.changed = set()
+        _recreate_granular(trial, out)
+        changed |= trial.changed
+        trial.resum(changed)
+        improved = _improve_granular(trial.copy(), trial.routes, trial.affected(changed),
+                                     deadline, 10_000)
+        price = improved.price(improved.len)
+        if improved.better(price, best.price(best.len)):
+            best = cur = improved
+        elif price[0] <= best.price(best.len)[0] * (1.0 + _RECORD):
+            cur = improved
+    if stats is not None:
+        stats["rounds"] = done
+    return best.routes
+
+
 def iterated_minmax(instance: Instance, routes: Sequence[Sequence[int]],
                     rng: np.random.Generator, *, rounds: int = 300,
                     deadline: float | None = None,
@@ -431,6 +940,8 @@ def iterated_minmax(instance: Instance, routes: Sequence[Sequence[int]],
     improves the price. Never worse than ``routes``; the same ``rng`` state gives the same
     routes (when no deadline cuts the rounds). ``stats``, when given, receives ``rounds``: how
     many ran."""
+    if lazy_legs(instance):
+        return _iterated_granular(instance, routes, rng, rounds, deadline, stats)
     n_t = instance.n_tasks
     cur = best = _Search(instance, improve_minmax(instance, routes, deadline=deadline))
     if n_t < 2:
