@@ -291,6 +291,13 @@ def _run_minmax(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
     t1 = time.perf_counter()
     for name, routes in starts:
         info[f"{name}_cost"] = evaluate(instance, routes).cost
+    from mrta_opt.blocks.minmax import lazy_legs
+
+    if lazy_legs(instance):
+        # above DENSE_MAX_NODES nodes only the cheapest start is descended: a descent scans
+        # every route, and the granular search's time goes to the rounds instead
+        starts = [min(starts, key=lambda s: info[f"{s[0]}_cost"])]
+    for name, routes in starts:
         improved = improve_minmax(instance, routes, deadline=deadline)
         ev = evaluate(instance, improved)
         if not ev.feasible:
