@@ -118,11 +118,12 @@ def test_greedy_gives_the_full_scans_pairs(seed: int) -> None:
     assert minmax.balanced_greedy(same) == _old_balanced_greedy(same)
 
 
-def test_a_3000_task_makespan_solve_needs_no_dense_matrix(
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    """Past the threshold the makespan path never reads ``task_task``; its memory check is
-    the sum objective's (none)."""
-    inst = uniform(3000, 150, 0, objective="makespan")
+@pytest.mark.parametrize("n_tasks", [2100, pytest.param(3000, marks=pytest.mark.slow)])
+def test_a_makespan_solve_past_the_threshold_needs_no_dense_matrix(
+        n_tasks: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Past the threshold the makespan path never reads ``task_task`` (so it raises no
+    InputError for its memory where the sum objective raises none)."""
+    inst = uniform(n_tasks, n_tasks // 20, 0, objective="makespan")
     assert minmax.lazy_legs(inst)
 
     def refuse(self: Instance) -> None:

@@ -29,11 +29,13 @@ import time
 import weakref
 from collections.abc import Callable, Iterable, Sequence
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from mrta_opt.blocks.localsearch import DENSE_MAX_NODES, neighbour_lists
 from mrta_opt.core.instance import Instance
+from mrta_opt.core.travel import _geo_radians
 
 __all__ = ["balanced_greedy", "closing_legs", "improve_minmax", "iterated_minmax", "route_lengths",
            "shortest_order"]
@@ -54,6 +56,8 @@ NEAR_STARTS = 3
 #: The bounded cache of rows of computed legs (each ``8 N_t`` bytes), cleared when full.
 ROW_CACHE_BYTES = 256 * 2**20
 _RUIN_MAX = 15  # most tasks one ruin takes out
+#: Legs the granular search keeps once computed (about 100 bytes each), cleared when full.
+MEMO_LEGS = 2_000_000
 
 
 def lazy_legs(instance: Instance) -> bool:
@@ -223,6 +227,54 @@ def balanced_greedy(instance: Instance) -> list[list[int]]:
 _LIST_TASKS = 1000
 _START = -1  # a route's start (robot i's position) and, as a successor, its end
 _OUT = -1  # the owner of a task the ruin took out, until it is put back
+
+
+_KIND = {"euclidean": 0, "euc_2d": 1, "ceil_2d": 2, "att": 3, "geo": 4, "manhattan": 5}
+_RRR = 6378.388  # TSPLIB's earth radius, as in mrta_opt.core.travel
+
+
+@numba.njit(cache=True)
+def _pair(pts, kind, a, b):
+    """The leg from node ``a`` to node ``b`` (starts, then tasks) of a named metric, by
+    :func:`mrta_opt.core.travel.metric_pairs`' element-wise arithmetic (so the same float as
+    the dense matrices: tested), the ``geo`` points already in radians; 0 from a node to
+    itself."""
+    if a == b:
+        return 0.0
+    px, py, qx, qy = pts[a, 0], pts[a, 1], pts[b, 0], pts[b, 1]
+    if kind == 4:
+        q1 = np.cos(py - qy)
+        q2 = np.cos(px - qx)
+        q3 = np.cos(px + qx)
+        arg = min(max(0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3), -1.0), 1.0)
+        return np.trunc(_RRR * np.arccos(arg) + 1.0)
+    dx = px - qx
+    dy = py - qy
+    if kind == 5:
+        return abs(dx) + abs(dy)
+    if kind == 3:
+        r = np.sqrt((dx * dx + dy * dy) / 10.0)
+        t = np.floor(r + 0.5)
+        return t + 1.0 if t < r else t
+    h = np.hypot(dx, dy)
+    if kind == 1:
+        return np.floor(h + 0.5)
+    if kind == 2:
+        return np.ceil(h)
+    return h
+
+
+def _pair_legs(instance: Instance) -> Callable[[int, int], float]:
+    """One leg at a time, nodes numbered as in :meth:`Instance.leg_costs`: the caller's matrix
+    entry, or the metric computed by :func:`_pair` (nothing of size ``N^2``)."""
+    m = instance.travel_costs
+    if isinstance(m, np.ndarray):
+        return lambda a, b: float(m[a, b])
+    pts = np.ascontiguousarray(np.vstack([instance.robots, instance.tasks]), dtype=np.float64)
+    if instance.metric == "geo":
+        pts = np.ascontiguousarray(_geo_radians(pts))
+    kind = np.int64(_KIND[instance.metric])
+    return lambda a, b: float(_pair(pts, kind, a, b))
 
 
 class _Rows(dict[int, NDArray[np.float64]]):
@@ -516,6 +568,8 @@ class _Near:
         #: the tasks that list task t, and that list robot i's start
         self.listed_by: list[list[int]] = [[] for _ in range(n_t)]
         self.start_sets: list[set[int]] = [set() for _ in range(n_a)]
+        #: legs computed so far, by ``a * (N_a + N_t) + b`` (bounded: :data:`MEMO_LEGS`)
+        self.memo: dict[int, float] = {}
         for t in range(n_t):
             for v in near[t]:
                 self.listed_by[v].append(t)
@@ -550,6 +604,39 @@ class _Granular(_Search):
             for q, t in enumerate(r):
                 self.owner[t], self.pos[t] = k, q
         self.changed: set[int] = set()  # routes changed since last read
+        self.pair = _pair_legs(instance)
+        self.memo = self.near.memo
+        self.n_a, self.closed = instance.n_robots, instance.return_to_start
+        self.n_nodes = instance.n_robots + instance.n_tasks
+        self._at: tuple[list[tuple[float, int]], float, tuple[float, float]] | None = None
+
+    def leg(self, i: int, x: int, y: int) -> float:
+        # one leg computed when first asked for, then kept in a bounded memo: a row of N_t
+        # legs per task thrashed any cache far below N_t^2 (10,000 tasks: 97,000 rows in a
+        # 40 s descent), and a compiled call per leg cost a microsecond
+        if x == _START:
+            if y == _START:
+                return 0.0
+            a, b = i, self.n_a + y
+        elif y == _START:
+            if not self.closed:
+                return 0.0
+            a, b = self.n_a + x, i
+        else:
+            a, b = self.n_a + x, self.n_a + y
+        key = a * self.n_nodes + b
+        v = self.memo.get(key)
+        if v is None:
+            if len(self.memo) >= MEMO_LEGS:
+                self.memo.clear()
+            v = self.memo[key] = self.pair(a, b)
+        return v
+
+    def _state(self) -> tuple[list[tuple[float, int]], float, tuple[float, float]]:
+        # the same until a move is taken: computed once, not four times per route scanned
+        if self._at is None:
+            self._at = super()._state()
+        return self._at
 
     def copy(self) -> _Granular:
         new = object.__new__(_Granular)
@@ -559,6 +646,7 @@ class _Granular(_Search):
         new.owner = list(self.owner)
         new.pos = list(self.pos)
         new.changed = set()
+        new._at = None
         return new
 
     def length(self, i: int, r: Sequence[int]) -> float:
@@ -573,11 +661,13 @@ class _Granular(_Search):
     def resum(self, routes: Iterable[int]) -> None:
         """Lengths summed again as :func:`route_lengths` sums them (what :class:`_Search`
         starts from), so the granular search sees the dense search's floats."""
+        self._at = None
         for k in routes:
             self.len[k] = _summed(self.inst, k, self.routes[k])
 
     def _take(self, new: dict[int, list[int]]) -> None:
         super()._take(new)
+        self._at = None
         for k, r in new.items():
             for q, t in enumerate(r):
                 self.owner[t], self.pos[t] = k, q
@@ -594,15 +684,20 @@ class _Granular(_Search):
     def affected(self, changed: Iterable[int]) -> set[int]:
         """The routes whose moves may have changed with the routes ``changed``: those, the
         routes of the tasks that list one of their tasks or their start, and the robots whose
-        starts their tasks list."""
+        starts their first tasks list."""
         near, own = self.near, self.owner
         out: set[int] = set()
         for k in changed:
             out.add(k)
             out.update(own[v] for v in near.start_sets[k])
-            for t in self.routes[k]:
+            r = self.routes[k]
+            for t in r:
                 out.update(own[v] for v in near.listed_by[t])
-                out.update(near.starts[t])
+            if r:
+                # the robots whose start is near the route's first task: every task's would
+                # wake most routes in a round (the price of the cheaper rounds: a move from a
+                # start to a task deeper in a changed route is found later, or not)
+                out.update(near.starts[r[0]])
         out.discard(_OUT)
         return out
 
