@@ -5,7 +5,10 @@ Each run is a child process (``python -c``: build ``mrta_opt.uniform(N_t, N_a, s
 objective=...)``, default cap, open routes, solve with the method's defaults, check with
 ``mrta_opt.evaluate``), so its peak resident memory is its own: the ``ru_maxrss`` that
 ``os.wait4`` returns with its exit status. Wall time is the whole child, imports and instance
-included; ``solve s`` is the method's own ``runtime_s``. For each size the four runs follow one
+included; ``solve s`` is the method's own ``runtime_s``. Where the min-max search's default
+reads the dense matrices (at most ``DENSE_MAX_NODES`` nodes), an ``ls granular`` row runs
+clustered-ls under ``makespan`` with the granular path forced (``minmax.DENSE_MAX_NODES = 0``
+in the child). For each size the four runs follow one
 another (clustered-ls sum, clustered-ls makespan, clustered-ga sum, clustered-ga makespan), so
 a shared machine's load falls on all of them alike. ``cost`` is what ``evaluate`` reports (the
 total length under ``sum``, the longest route under ``makespan``); ``longest`` is the longest
@@ -29,6 +32,8 @@ import tempfile
 import threading
 import time
 
+from mrta_opt.blocks.minmax import DENSE_MAX_NODES
+
 _CHILD = """
 import json, sys, time
 t0 = time.perf_counter()
@@ -36,6 +41,9 @@ import mrta_opt
 from mrta_opt.methods.registry import solve
 n_t, n_a, seed, method, objective = (int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]),
                                      sys.argv[4], sys.argv[5])
+if len(sys.argv) > 6 and sys.argv[6] == "granular":
+    from mrta_opt.blocks import minmax
+    minmax.DENSE_MAX_NODES = 0
 inst = mrta_opt.uniform(n_t, n_a, seed=seed, objective=objective)
 res = solve(inst, method, seed=seed)
 ev = mrta_opt.evaluate(inst, res.solution)
@@ -79,23 +87,29 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     sizes = [tuple(int(x) for x in s.split("x")) for s in args.sizes.split(",") if s]
     # compile or load the numba kernels once, outside the timed children
-    run_child(["200", "10", "0", "clustered-ls", "makespan"], args.timeout)
+    for path in ("auto", "granular"):
+        run_child(["200", "10", "0", "clustered-ls", "makespan", path], args.timeout)
     print(f"python {platform.python_version()}, {os.cpu_count()} cores (shared machine), "
           f"seed {args.seed}, default cap, open routes, default options")
     print(f"{'tasks':>7} {'robots':>6} {'method':<13} {'objective':<9} {'wall s':>7} "
           f"{'solve s':>7} {'peak GB':>7} {'cost':>11} {'longest':>9}")
     for n_t, n_a in sizes:
-        for method in args.methods.split(","):
-            for objective in args.objectives.split(","):
-                got, wall, rss = run_child([str(n_t), str(n_a), str(args.seed), method,
-                                            objective], args.timeout)
-                head = f"{n_t:>7} {n_a:>6} {method:<13} {objective:<9} {wall:>7.1f}"
-                if got is None:
-                    print(f"{head} {'killed':>7} {rss:>7.2f} (past --timeout {args.timeout:g} s)",
-                          flush=True)
-                    continue
-                print(f"{head} {got['solve_s']:>7.1f} {rss:>7.2f} {got['cost']:>11.2f} "
-                      f"{got['longest']:>9.2f}", flush=True)
+        runs = [(m, o, "auto") for m in args.methods.split(",")
+                for o in args.objectives.split(",")]
+        if n_t + 2 * n_a <= DENSE_MAX_NODES and "clustered-ls" in args.methods:
+            # where the min-max search's default is dense, the granular path beside it
+            runs.insert(2, ("clustered-ls", "makespan", "granular"))
+        for method, objective, path in runs:
+            got, wall, rss = run_child([str(n_t), str(n_a), str(args.seed), method, objective,
+                                        path], args.timeout)
+            label = method if path == "auto" else "ls granular"
+            head = f"{n_t:>7} {n_a:>6} {label:<13} {objective:<9} {wall:>7.1f}"
+            if got is None:
+                print(f"{head} {'killed':>7} {rss:>7.2f} (past --timeout {args.timeout:g} s)",
+                      flush=True)
+                continue
+            print(f"{head} {got['solve_s']:>7.1f} {rss:>7.2f} {got['cost']:>11.2f} "
+                  f"{got['longest']:>9.2f}", flush=True)
 
 
 if __name__ == "__main__":
