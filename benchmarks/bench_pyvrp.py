@@ -159,26 +159,53 @@ def _instances(sizes: list[int], layouts: list[str], seed: int) -> list[tuple[in
     return out
 
 
-def summarize(paths: list[str]) -> str:
-    """One line per (size, layout kind, budget) from the table rows in the files ``paths`` (this
-    script's output): runs, how many clustered-ls is ahead, tied (ratio 1.0000) or behind in,
-    the geometric mean and the worst ratio."""
-    rows: dict[tuple[int, str, float], list[float]] = {}
+#: What :func:`summarize` can group the runs by.
+GROUPS: tuple[str, ...] = ("size", "layout", "budget")
+
+
+def summarize(paths: list[str], by: tuple[str, ...] = GROUPS) -> str:
+    """One line per group of runs (by size, layout kind and budget, or those of them named in
+    ``by``) from the table rows in the files ``paths`` (this script's output): runs, how many
+    clustered-ls is ahead, tied (ratio 1.0000) or behind in, the geometric mean ratio with its
+    95% interval (Student's t on the log ratios; ``-`` for a single run), the worst ratio, and
+    the verdict: ``ahead`` when the interval lies below 1, ``behind`` when above, else
+    ``level``. Rows where PyVRP's result was infeasible are left out."""
+    from scipy.stats import t as student
+
+    bad = [g for g in by if g not in GROUPS]
+    if bad or not by:
+        raise ValueError(f"by is {by!r}; expected names from {list(GROUPS)}")
+    rows: dict[tuple[object, ...], list[float]] = {}
     for path in paths:
         for line in Path(path).read_text().splitlines():
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            if len(cells) != 9 or not cells[0].isdigit():
+            # a ratio to an infeasible PyVRP result (before auto_scale, on ca4663) compares
+            # nothing
+            if len(cells) != 9 or not cells[0].isdigit() or "infeasible" in cells[5]:
                 continue
             kind = "uniform" if cells[1].startswith("uniform") else "real"
-            rows.setdefault((int(cells[0]), kind, float(cells[3])), []).append(float(cells[6]))
-    out = ["| size | layout | budget_s | runs | ahead | tied | behind | geo-mean ratio | worst |",
-           "|---|---|---|---|---|---|---|---|---|"]
-    for (n, kind, budget), ratios in sorted(rows.items()):
+            values = {"size": int(cells[0]), "layout": kind, "budget": float(cells[3])}
+            rows.setdefault(tuple(values[g] for g in by), []).append(float(cells[6]))
+    head = {"size": "size", "layout": "layout", "budget": "budget_s"}
+    out = ["| " + " | ".join(head[g] for g in by) + " | runs | ahead | tied | behind | "
+           "geo-mean ratio | 95% interval | worst | verdict |",
+           "|---" * (len(by) + 8) + "|"]
+    for key, ratios in sorted(rows.items()):
         r = np.array(ratios)
+        logs = np.log(r)
         tied = int((np.abs(r - 1.0) < 5e-5).sum())
         ahead = int((r < 1.0 - 5e-5).sum())
-        out.append(f"| {n} | {kind} | {budget:g} | {len(r)} | {ahead} | {tied} | "
-                   f"{len(r) - ahead - tied} | {np.exp(np.log(r).mean()):.4f} | {r.max():.4f} |")
+        mean = float(logs.mean())
+        if len(r) > 1:
+            half = float(student.ppf(0.975, len(r) - 1) * logs.std(ddof=1) / np.sqrt(len(r)))
+            lo, hi = np.exp(mean - half), np.exp(mean + half)
+            interval = f"{lo:.4f}-{hi:.4f}"
+            verdict = "ahead" if hi < 1.0 else "behind" if lo > 1.0 else "level"
+        else:
+            interval, verdict = "-", "ahead" if ahead else "behind" if not tied else "level"
+        names = " | ".join(f"{k:g}" if isinstance(k, float) else str(k) for k in key)
+        out.append(f"| {names} | {len(r)} | {ahead} | {tied} | {len(r) - ahead - tied} | "
+                   f"{np.exp(mean):.4f} | {interval} | {r.max():.4f} | {verdict} |")
     return "\n".join(out)
 
 
@@ -195,9 +222,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="clustered-ls option KEY=VALUE (JSON value)")
     p.add_argument("--summarize", nargs="+", metavar="FILE",
                    help="print the summary of saved outputs of this script instead of running")
+    p.add_argument("--by", default=",".join(GROUPS),
+                   help="with --summarize: group the runs by these of size,layout,budget")
     args = p.parse_args(argv)
     if args.summarize:
-        print(summarize(args.summarize))
+        print(summarize(args.summarize, tuple(args.by.split(","))))
         return 0
     opts = _default_ls_options()
     for kv in args.ls_option:

@@ -8,6 +8,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mrta_opt import uniform
@@ -69,8 +70,37 @@ def test_the_summary_counts_runs_ahead_tied_and_behind(tmp_path: Path) -> None:
         "| 200 | uniform (200/10) | 1 | 1 | 100.0 | 100.0 | 1.0000 | 1.0 | 1.0 |\n"
         "| 200 | qa194 (185/9) | 0 | 1 | 101.0 | 100.0 | 1.0100 | 1.0 | 1.0 |\n")
     lines = _bench().summarize([str(out)]).splitlines()
-    assert lines[2].startswith("| 200 | real | 1 | 1 | 0 | 0 | 1 |")
-    assert lines[3].startswith("| 200 | uniform | 1 | 2 | 1 | 1 | 0 | 0.9950 | 1.0000 |")
+    assert lines[2] == "| 200 | real | 1 | 1 | 0 | 0 | 1 | 1.0100 | - | 1.0100 | behind |"
+    assert lines[3].startswith("| 200 | uniform | 1 | 2 | 1 | 1 | 0 | 0.9950 | ")
+    assert lines[3].endswith(" | 1.0000 | level |")  # two runs: a wide interval
+
+
+def test_summarize_gives_the_interval_and_the_verdict_and_groups_as_asked(tmp_path) -> None:
+    """The 95% interval of the geometric mean ratio is Student's t on the log ratios; the
+    verdict is ahead / behind only when the interval excludes 1; an infeasible PyVRP row is
+    left out; --by pools the layouts."""
+    from scipy.stats import t as student
+
+    ratios = [0.990, 0.992, 0.991, 0.989]
+    rows = "".join(f"| 1000 | uniform (1000/50) | {i} | 60 | 1 | 1 | {r:.4f} | 60 | 60 |\n"
+                   for i, r in enumerate(ratios))
+    rows += "| 1000 | lu980 (933/47) | 0 | 60 | 1 | 1 | 1.0100 | 60 | 60 |\n"
+    rows += "| 1000 | lu980 (933/47) | 1 | 60 | 1 | 1.0 (infeasible) | 0.5000 | 60 | 60 |\n"
+    out = tmp_path / "run.md"
+    out.write_text(rows)
+    logs = np.log(ratios)
+    half = student.ppf(0.975, 3) * logs.std(ddof=1) / 2.0
+    lo, hi = np.exp(logs.mean() - half), np.exp(logs.mean() + half)
+    lines = _bench().summarize([str(out)]).splitlines()
+    assert lines[2] == "| 1000 | real | 60 | 1 | 0 | 0 | 1 | 1.0100 | - | 1.0100 | behind |"
+    assert lines[3] == (f"| 1000 | uniform | 60 | 4 | 4 | 0 | 0 | {np.exp(logs.mean()):.4f} | "
+                        f"{lo:.4f}-{hi:.4f} | 0.9920 | ahead |")
+    pooled = _bench().summarize([str(out)], by=("size", "budget")).splitlines()
+    assert pooled[0].startswith("| size | budget_s | runs |")
+    assert pooled[2].startswith("| 1000 | 60 | 5 | 4 | 0 | 1 | ")
+    assert pooled[2].endswith(" | 1.0100 | level |")
+    with pytest.raises(ValueError, match="by is"):
+        _bench().summarize([str(out)], by=("seed",))
 
 
 def test_the_default_scale_is_1000_unless_the_extent_would_pass_max_units() -> None:
