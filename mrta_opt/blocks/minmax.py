@@ -11,8 +11,8 @@ lengthening the longest.
 Scale (issue 15): up to :data:`~mrta_opt.blocks.localsearch.DENSE_MAX_NODES` nodes
 (``N_t + 2 N_a``) the search reads the dense matrices as it always did. Above, nothing of size
 ``N_t x N_t`` is built: the legs are computed from the coordinates (or read from the caller's
-matrix) a row at a time, the rows kept in a bounded cache (:data:`ROW_CACHE_BYTES`), and the
-search is *granular*: a task's moves go only to the routes of its :data:`NEAR_TASKS` nearest
+matrix) one at a time, kept in a bounded memo (:data:`MEMO_LEGS`), and the search is
+*granular*: a task's moves go only to the routes of its :data:`NEAR_TASKS` nearest
 tasks and of its :data:`NEAR_STARTS` nearest starts
 (:func:`~mrta_opt.blocks.localsearch.neighbour_lists`, a KD-tree), each new edge touching a
 neighbour; a route whose moves all failed is not scanned again until a route near it changes,
@@ -53,8 +53,6 @@ def closing_legs(instance: Instance) -> NDArray[np.float64]:
 #: Tasks (and starts) a task's moves look at in the granular search above the threshold.
 NEAR_TASKS = 8
 NEAR_STARTS = 3
-#: The bounded cache of rows of computed legs (each ``8 N_t`` bytes), cleared when full.
-ROW_CACHE_BYTES = 256 * 2**20
 _RUIN_MAX = 15  # most tasks one ruin takes out
 #: Legs the granular search keeps once computed (about 100 bytes each), cleared when full.
 MEMO_LEGS = 2_000_000
@@ -277,34 +275,6 @@ def _pair_legs(instance: Instance) -> Callable[[int, int], float]:
     return lambda a, b: float(_pair(pts, kind, a, b))
 
 
-class _Rows(dict[int, NDArray[np.float64]]):
-    """Rows of legs computed when first read (``rows[x][y]``, as a matrix is read), kept up
-    to ``limit`` rows, all dropped when full: memory ``O(limit N_t)``, never ``N_t^2``."""
-
-    def __init__(self, row: Callable[[int], NDArray[np.float64]], limit: int) -> None:
-        super().__init__()
-        self.row, self.limit = row, max(1, limit)
-
-    def __missing__(self, x: int) -> NDArray[np.float64]:
-        if len(self) >= self.limit:
-            self.clear()
-        out = self[x] = self.row(x)
-        return out
-
-
-def _lazy_costs(instance: Instance) -> tuple[object, object, object]:
-    n_a, n_t = instance.n_robots, instance.n_tasks
-    tasks = n_a + np.arange(n_t, dtype=np.int64)
-    limit = ROW_CACHE_BYTES // (8 * max(n_t, 1))
-    # a proxy: the rows must not keep the instance alive past the solve (see _costs)
-    inst = weakref.proxy(instance)
-    c = _Rows(lambda i: inst.leg_costs(i, tasks), n_a)
-    d = _Rows(lambda x: inst.leg_costs(n_a + x, tasks), limit)
-    back = (_Rows(lambda i: inst.leg_costs(tasks, i), n_a) if instance.return_to_start
-            else None)
-    return c, d, back
-
-
 _COSTS: list[tuple[weakref.ref[Instance], tuple[object, object, object]]] = []
 
 
@@ -312,12 +282,12 @@ def _costs(instance: Instance) -> tuple[object, object, object]:
     """The start, task and closing-leg costs as the search reads them, kept for the last
     instance while it lives (a search is built several times a round, and converting the
     matrices each time cost more than the round on 1,000 tasks); a weak reference, so the
-    lists go with the instance instead of outliving the solve. Above the threshold, rows
-    computed on demand (:class:`_Rows`)."""
+    lists go with the instance instead of outliving the solve. Above the threshold, none."""
     if _COSTS and _COSTS[0][0]() is instance:
         return _COSTS[0][1]
+    costs: tuple[object, object, object]
     if lazy_legs(instance):
-        costs = _lazy_costs(instance)
+        costs = (None, None, None)  # the granular search computes its legs (_Granular.leg)
     else:
         small = instance.n_tasks <= _LIST_TASKS
         back = closing_legs(instance) if instance.return_to_start else None
