@@ -8,8 +8,9 @@ rounding. The search compares route sets lexicographically: first the instance's
 move on a route that is not the longest still counts when it shortens the total without
 lengthening the longest.
 
-Scale (issue 15): up to :data:`~mrta_opt.blocks.localsearch.DENSE_MAX_NODES` nodes
-(``N_t + 2 N_a``) the search reads the dense matrices as it always did. Above, nothing of size
+Scale (issue 15): up to :data:`DENSE_MAX_NODES` nodes (``N_t + 2 N_a``, 250: far fewer than the
+compiled min-sum search's 2,000, for time rather than memory) the search reads the dense
+matrices as it always did. Above, nothing of size
 ``N_t x N_t`` is built: the legs are computed from the coordinates (or read from the caller's
 matrix) one at a time, kept in a bounded memo (:data:`MEMO_LEGS`), and the search is
 *granular*: a task's moves go only to the routes of its :data:`NEAR_TASKS` nearest
@@ -33,7 +34,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from mrta_opt.blocks.localsearch import DENSE_MAX_NODES, neighbour_lists
+from mrta_opt.blocks.localsearch import neighbour_lists
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.travel import _geo_radians
 
@@ -50,6 +51,12 @@ def closing_legs(instance: Instance) -> NDArray[np.float64]:
     return np.asarray(instance.task_robot).T
 
 
+#: Nodes (``N_t + 2 N_a``) up to which the min-max search reads the dense matrices and scans
+#: every route. The dense search's time grows steeply with size (400 tasks: 73-80 s; 1,000: past
+#: 300 s), while the granular one took 6-8 s at 400 tasks with costs on a par (better on 4 of 6
+#: runs at 100-400 tasks; benchmarks/README.md, "bench_makespan_scale.py"). 250 keeps the dense
+#: routes on every committed makespan result (Table 1 cases 1-5, the mTSPLib instances).
+DENSE_MAX_NODES = 250
 #: Tasks (and starts) a task's moves look at in the granular search above the threshold.
 NEAR_TASKS = 8
 NEAR_STARTS = 3

@@ -27,7 +27,10 @@ lexicographically: the objective first, then the total length, so moves on the o
 still count), then seeded ruin-and-recreate rounds
 (:func:`~mrta_opt.blocks.minmax.iterated_minmax`) from the best of them: 100, or until the time
 limit when one is given and no ``ils_iterations`` (anytime, as the min-sum search). With a round
-budget, deterministic for a seed, like the min-sum search.
+budget, deterministic for a seed, like the min-sum search. Above
+:data:`mrta_opt.blocks.minmax.DENSE_MAX_NODES` nodes the min-max search is granular (legs
+computed when asked for, moves among each task's nearest tasks and starts), and only the
+cheapest of the starts is descended.
 """
 
 from __future__ import annotations
@@ -49,7 +52,7 @@ from mrta_opt.blocks.localsearch import (
     LSParams,
     improve_routes,
 )
-from mrta_opt.blocks.minmax import balanced_greedy, improve_minmax, iterated_minmax
+from mrta_opt.blocks.minmax import balanced_greedy, improve_minmax, iterated_minmax, lazy_legs
 from mrta_opt.blocks.regions import improve_in_regions
 from mrta_opt.core.budget import Budget
 from mrta_opt.core.errors import CheckFailedError, InputError
@@ -291,11 +294,9 @@ def _run_minmax(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
     t1 = time.perf_counter()
     for name, routes in starts:
         info[f"{name}_cost"] = evaluate(instance, routes).cost
-    from mrta_opt.blocks.minmax import lazy_legs
-
     if lazy_legs(instance):
-        # above DENSE_MAX_NODES nodes only the cheapest start is descended: a descent scans
-        # every route, and the granular search's time goes to the rounds instead
+        # above minmax.DENSE_MAX_NODES nodes only the cheapest start is descended: a descent
+        # scans every route, and the granular search's time goes to the rounds instead
         starts = [min(starts, key=lambda s: info[f"{s[0]}_cost"])]
     for name, routes in starts:
         improved = improve_minmax(instance, routes, deadline=deadline)
