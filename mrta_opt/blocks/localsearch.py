@@ -63,9 +63,9 @@ from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.travel import _geo_radians
 
-__all__ = ["ACCEPT_LEGS", "ACCEPT_THRESHOLD", "DEFAULT_ROUNDS", "DENSE_MAX_NODES", "MOVES",
-           "LSParams", "RouteState", "improve_routes", "neighbour_lists", "route_cost",
-           "search_costs"]
+__all__ = ["ACCEPT_LEGS", "ACCEPT_THRESHOLD", "DEFAULT_ROUNDS", "DENSE_MAX_NODES", "METRIC_KIND",
+           "MOVES", "LSParams", "RouteState", "improve_routes", "metric_leg", "neighbour_lists",
+           "route_cost", "search_costs"]
 
 #: The move families, in the order of the flag array handed to the compiled search.
 MOVES: tuple[str, ...] = (
@@ -221,8 +221,9 @@ class RouteState:
 #: ``8 (N_t + 2 N_a)^2`` bytes, more while it is built).
 DENSE_MAX_NODES = 2000
 
-#: Metric codes of the compiled legs, in the order of :data:`mrta_opt.core.travel.METRICS`.
-_KIND = {"euclidean": 0, "euc_2d": 1, "ceil_2d": 2, "att": 3, "geo": 4, "manhattan": 5}
+#: Metric codes of the compiled legs (:func:`metric_leg`), in the order of
+#: :data:`mrta_opt.core.travel.METRICS`.
+METRIC_KIND = {"euclidean": 0, "euc_2d": 1, "ceil_2d": 2, "att": 3, "geo": 4, "manhattan": 5}
 _RRR = 6378.388  # TSPLIB's earth radius, as in mrta_opt.core.travel
 #: Metrics whose legs are at least the straight-line (1) or the manhattan (2) distance, so the
 #: recreate may skip a route by its bounding box (the others scan every route)
@@ -230,7 +231,7 @@ _PRUNE = {"euclidean": 1, "manhattan": 2}
 
 
 @numba.njit(cache=True)
-def _metric(kind, px, py, qx, qy):
+def metric_leg(kind, px, py, qx, qy):
     """One leg of a named metric, by the element-wise arithmetic of
     :func:`mrta_opt.core.travel.metric_block` (the same float, bit for bit; tested), the
     ``geo`` points already in radians."""
@@ -267,7 +268,7 @@ def _coord_leg(pts, n_t, n_a, closed, kind, scale, a, b):
         if closed == 0:
             return 0.0
         b -= n_a
-    return _metric(kind, pts[a, 0], pts[a, 1], pts[b, 0], pts[b, 1]) * scale
+    return metric_leg(kind, pts[a, 0], pts[a, 1], pts[b, 0], pts[b, 1]) * scale
 
 
 def _leg(d: Any, a: int, b: int) -> float:
@@ -314,7 +315,7 @@ def lazy_costs(instance: Instance, unit: float = 1.0) -> tuple[Any, ...]:
     """The node matrix of a coordinate instance as a tuple the compiled legs read
     (:func:`_leg`), in ``unit``: nothing of size ``N^2``."""
     return (_node_points(instance), np.int64(instance.n_tasks), np.int64(instance.n_robots),
-            np.int64(instance.return_to_start), np.int64(_KIND[instance.metric]),
+            np.int64(instance.return_to_start), np.int64(METRIC_KIND[instance.metric]),
             np.float64(1.0 / unit))
 
 
@@ -379,10 +380,10 @@ def _rank_candidates(pts, rows, cand, kind, from_cand, keep, edge):
             if c < 0:
                 cost[j] = np.inf
             elif from_cand:
-                cost[j] = _metric(kind, pts[c, 0], pts[c, 1], pts[p, 0], pts[p, 1])
+                cost[j] = metric_leg(kind, pts[c, 0], pts[c, 1], pts[p, 0], pts[p, 1])
                 last = cost[j]
             else:
-                cost[j] = _metric(kind, pts[p, 0], pts[p, 1], pts[c, 0], pts[c, 1])
+                cost[j] = metric_leg(kind, pts[p, 0], pts[p, 1], pts[c, 0], pts[c, 1])
                 last = cost[j]
         edge[i] = False
         # selection by (cost, index): keep is small (a few neighbours, a ruin's size)
@@ -465,7 +466,7 @@ def neighbour_lists(instance: Instance, n_tasks_near: int, n_starts_near: int) -
     from scipy.spatial import cKDTree
 
     pts = _node_points(instance)
-    kind = np.int64(_KIND[instance.metric])
+    kind = np.int64(METRIC_KIND[instance.metric])
     rows = np.arange(n_t, dtype=np.int64)
     # the tree's own order is the metric's (or, for geo, chord order on the sphere, which is
     # great-circle order); manhattan's tree measures |dx| + |dy| itself

@@ -34,7 +34,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from mrta_opt.blocks.localsearch import neighbour_lists
+from mrta_opt.blocks.localsearch import METRIC_KIND, metric_leg, neighbour_lists
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.travel import _geo_radians
 
@@ -234,39 +234,15 @@ _START = -1  # a route's start (robot i's position) and, as a successor, its end
 _OUT = -1  # the owner of a task the ruin took out, until it is put back
 
 
-_KIND = {"euclidean": 0, "euc_2d": 1, "ceil_2d": 2, "att": 3, "geo": 4, "manhattan": 5}
-_RRR = 6378.388  # TSPLIB's earth radius, as in mrta_opt.core.travel
-
-
 @numba.njit(cache=True)
 def _pair(pts, kind, a, b):
-    """The leg from node ``a`` to node ``b`` (starts, then tasks) of a named metric, by
-    :func:`mrta_opt.core.travel.metric_pairs`' element-wise arithmetic (so the same float as
-    the dense matrices: tested), the ``geo`` points already in radians; 0 from a node to
-    itself."""
+    """The leg from node ``a`` to node ``b`` (starts, then tasks) of a named metric, by the
+    compiled min-sum search's :func:`~mrta_opt.blocks.localsearch.metric_leg` (so the same
+    float as the dense matrices: tested), the ``geo`` points already in radians; 0 from a node
+    to itself."""
     if a == b:
         return 0.0
-    px, py, qx, qy = pts[a, 0], pts[a, 1], pts[b, 0], pts[b, 1]
-    if kind == 4:
-        q1 = np.cos(py - qy)
-        q2 = np.cos(px - qx)
-        q3 = np.cos(px + qx)
-        arg = min(max(0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3), -1.0), 1.0)
-        return np.trunc(_RRR * np.arccos(arg) + 1.0)
-    dx = px - qx
-    dy = py - qy
-    if kind == 5:
-        return abs(dx) + abs(dy)
-    if kind == 3:
-        r = np.sqrt((dx * dx + dy * dy) / 10.0)
-        t = np.floor(r + 0.5)
-        return t + 1.0 if t < r else t
-    h = np.hypot(dx, dy)
-    if kind == 1:
-        return np.floor(h + 0.5)
-    if kind == 2:
-        return np.ceil(h)
-    return h
+    return metric_leg(kind, pts[a, 0], pts[a, 1], pts[b, 0], pts[b, 1])
 
 
 def _pair_legs(instance: Instance) -> Callable[[int, int], float]:
@@ -278,7 +254,7 @@ def _pair_legs(instance: Instance) -> Callable[[int, int], float]:
     pts = np.ascontiguousarray(np.vstack([instance.robots, instance.tasks]), dtype=np.float64)
     if instance.metric == "geo":
         pts = np.ascontiguousarray(_geo_radians(pts))
-    kind = np.int64(_KIND[instance.metric])
+    kind = np.int64(METRIC_KIND[instance.metric])
     return lambda a, b: float(_pair(pts, kind, a, b))
 
 
