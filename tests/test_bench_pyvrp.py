@@ -1,6 +1,7 @@
 """benchmarks/bench_pyvrp.py's PyVRP model is the same problem: PyVRP's own distance for its
 routes equals mrta_opt.evaluate's cost of them (up to the integer scaling), open and closed, and
-the cap binds. Skipped when PyVRP is not installed (it is only the ``bench`` extra)."""
+the cap binds; and the script's summary and scale. The tests that run PyVRP are skipped when it
+is not installed (it is only the ``bench`` extra); the others need only the script."""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ import pytest
 from mrta_opt import uniform
 from mrta_opt.core.solution import Solution, evaluate
 
-pyvrp = pytest.importorskip("pyvrp")
+needs_pyvrp = pytest.mark.skipif(importlib.util.find_spec("pyvrp") is None,
+                                 reason="PyVRP is only the bench extra")
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_pyvrp.py"
 
@@ -28,10 +30,13 @@ def _bench():
     return mod
 
 
+@needs_pyvrp
 @pytest.mark.parametrize("closed", [False, True])
 def test_pyvrp_routes_priced_alike(closed: bool) -> None:
-    bench = _bench()
+    import pyvrp
     from pyvrp.stop import MaxIterations
+
+    bench = _bench()
 
     inst = uniform(30, 3, 1, return_to_start=closed, max_tasks_per_robot=11)
     scale = 1000.0
@@ -47,10 +52,13 @@ def test_pyvrp_routes_priced_alike(closed: bool) -> None:
     assert abs(res.best.distance() / scale - ev.cost) <= 0.5 * legs / scale
 
 
+@needs_pyvrp
 def test_open_route_ends_free() -> None:
     """One robot, one task: the open route costs the single leg out (the end depot is free)."""
-    bench = _bench()
+    import pyvrp
     from pyvrp.stop import MaxIterations
+
+    bench = _bench()
 
     from mrta_opt.core.instance import Instance
 
@@ -75,7 +83,8 @@ def test_the_summary_counts_runs_ahead_tied_and_behind(tmp_path: Path) -> None:
     assert lines[3].endswith(" | 1.0000 | level |")  # two runs: a wide interval
 
 
-def test_summarize_gives_the_interval_and_the_verdict_and_groups_as_asked(tmp_path) -> None:
+def test_summarize_gives_the_interval_and_the_verdict_and_groups_as_asked(
+        tmp_path: Path) -> None:
     """The 95% interval of the geometric mean ratio is Student's t on the log ratios; the
     verdict is ahead / behind only when the interval excludes 1; an infeasible PyVRP row is
     left out; --by pools the layouts."""
