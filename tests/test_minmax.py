@@ -106,15 +106,3 @@ def test_rounds_are_seeded_and_never_worse() -> None:
     assert a == b
     assert evaluate(inst, a).feasible
     assert evaluate(inst, a).cost <= evaluate(inst, minmax.improve_minmax(inst, start)).cost + 1e-9
-
-
-def test_array_path_gives_the_list_paths_routes(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Above ``_LIST_TASKS`` the search reads the numpy arrays: the same routes."""
-    inst = uniform(20, 3, 5, return_to_start=True, objective="makespan")
-    start = minmax.balanced_greedy(inst)
-    a = minmax.iterated_minmax(inst, start, np.random.default_rng(2), rounds=10)
-    monkeypatch.setattr(minmax, "_LIST_TASKS", 0)
-    minmax._COSTS.clear()
-    b = minmax.iterated_minmax(inst, start, np.random.default_rng(2), rounds=10)
-    minmax._COSTS.clear()
-    assert a == b

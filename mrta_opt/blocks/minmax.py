@@ -226,10 +226,6 @@ def balanced_greedy(instance: Instance) -> list[list[int]]:
     return routes
 
 
-#: Up to this many tasks the cost matrices are read as Python lists (a scalar read from a list
-#: costs a third of one from a numpy array); beyond, the arrays themselves (a list of 1,000 x
-#: 1,000 Python floats already holds about 32 MB).
-_LIST_TASKS = 1000
 _START = -1  # a route's start (robot i's position) and, as a successor, its end
 _OUT = -1  # the owner of a task the ruin took out, until it is put back
 
@@ -272,11 +268,11 @@ def _costs(instance: Instance) -> tuple[object, object, object]:
     if lazy_legs(instance):
         costs = (None, None, None)  # the granular search computes its legs (_Granular.leg)
     else:
-        small = instance.n_tasks <= _LIST_TASKS
+        # read as Python lists: a scalar read from a list costs a third of one from a numpy
+        # array, and at DENSE_MAX_NODES nodes or fewer the lists are small
         back = closing_legs(instance) if instance.return_to_start else None
-        costs = (instance.robot_task.tolist() if small else instance.robot_task,
-                 instance.task_task.tolist() if small else instance.task_task,
-                 None if back is None else (back.tolist() if small else back))
+        costs = (instance.robot_task.tolist(), instance.task_task.tolist(),
+                 None if back is None else back.tolist())
     _COSTS[:] = [(weakref.ref(instance, lambda _: _COSTS.clear()), costs)]
     return costs
 
