@@ -346,10 +346,6 @@ class Instance:
         or the metric on the coordinates (:meth:`leg_costs`)."""
         nodes = np.concatenate([np.asarray(robots, dtype=np.int64).ravel(),
                                 self.n_robots + np.asarray(tasks, dtype=np.int64).ravel()])
-        if isinstance(self.travel_costs, np.ndarray):
-            block = np.array(self.travel_costs[np.ix_(nodes, nodes)], dtype=np.float64)
-            np.fill_diagonal(block, 0.0)
-            return block
         return self.leg_costs(nodes[:, None], nodes[None, :])
 
     def full_costs(self) -> NDArray[np.float64]:
