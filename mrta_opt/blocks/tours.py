@@ -49,8 +49,7 @@ def _block(instance: Instance, src: NDArray[np.int64],
 def route_length(instance: Instance, robot: int, tour: NDArray[np.int64]) -> float:
     """Length of ``robot``'s route visiting ``tour`` (task indices) in order, closed when the
     instance's routes return."""
-    nodes = np.concatenate(([robot], instance.n_robots + np.asarray(tour))).astype(np.int64)
-    return _tour_length(_block(instance, nodes, nodes), instance.return_to_start)
+    return _tour_length(instance.node_costs([robot], tour), instance.return_to_start)
 
 
 def _nearest_neighbour(d: NDArray[np.float64]) -> NDArray[np.int64]:
@@ -89,8 +88,7 @@ def estimate_routes(instance: Instance, tasks_of_robot: Sequence[NDArray[np.int6
     lengths = np.zeros(n_a)
     for i, ts in enumerate(tasks_of_robot):
         ts = np.asarray(ts, dtype=np.int64)
-        nodes = np.concatenate(([i], n_a + ts)).astype(np.int64)
-        d = _block(instance, nodes, nodes)
+        d = instance.node_costs([i], ts)
         order = _nearest_neighbour(d)
         tour = ts[order]
         tours.append(tour)
