@@ -37,6 +37,16 @@ def _check_valid(inst: Instance, d) -> None:
         assert (d.owner[tasks] == robot).all()
 
 
+def _assert_mmp_serves_its_clusters(decomposition: str) -> None:
+    """On a fire instance, clustered-mmp's robots serve exactly the clusters that
+    ``decompose(method=decomposition)`` gives them."""
+    fire = fire_instance(30, 5, 0)
+    mmp = solve(fire, "clustered-mmp", seed=0, decomposition=decomposition)
+    owner = decompose(fire, 0, method=decomposition, n_clusters=5).owner
+    for robot, route in enumerate(mmp.solution.routes):
+        assert (owner[np.asarray(route, dtype=np.int64)] == robot).all()
+
+
 def test_the_names():
     """kmeans first (the paper's and every clustered method's default), then the others."""
     assert DECOMPOSITIONS == ("kmeans", "robots", "kmedoids", "best")
@@ -102,11 +112,7 @@ def test_clustered_methods_take_the_option():
     ls = solve(inst, "clustered-ls", seed=2, decomposition="robots",
                ga_options={"max_iterations": 5}, ils_iterations=0)
     assert ls.info["clustered_ga_cost"] == pytest.approx(ga.cost, abs=1e-9)
-    fire = fire_instance(30, 5, 0)
-    mmp = solve(fire, "clustered-mmp", seed=0, decomposition="robots")
-    owner = decompose(fire, 0, method="robots", n_clusters=5).owner
-    for robot, route in enumerate(mmp.solution.routes):
-        assert (owner[np.asarray(route, dtype=np.int64)] == robot).all()
+    _assert_mmp_serves_its_clusters("robots")
 
 
 def test_kmedoids_on_a_matrix_only_instance():
@@ -341,11 +347,7 @@ def test_clustered_ga_best_is_not_the_estimate_choice():
     inst = uniform(60, 6, seed=0)
     assert decompose(inst, 0, method="best").chosen == "robots"
     assert _check_ga_best(inst, seed=0, max_iterations=20) == "kmeans"
-    fire = fire_instance(30, 5, 0)
-    mmp = solve(fire, "clustered-mmp", seed=0, decomposition="best")
-    owner = decompose(fire, 0, method="best", n_clusters=5).owner
-    for robot, route in enumerate(mmp.solution.routes):
-        assert (owner[np.asarray(route, dtype=np.int64)] == robot).all()
+    _assert_mmp_serves_its_clusters("best")
 
 
 def test_clustered_ga_best_under_a_time_limit_splits_it():
