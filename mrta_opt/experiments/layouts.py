@@ -377,9 +377,10 @@ def verdict(table: pd.DataFrame, decompositions: Sequence[str],
         out.append(f"Not run: decomposition {', '.join(missing)} (the installed clustered-ga "
                    "has no `decomposition` option).")
     for m in ("clustered-ls", "ortools"):
-        r = of(m, "ratio_to_bound")
-        if not r.empty:
-            out.append(f"{m} costs {r.mean():.3f}x the bound on average (worst {r.max():.3f}x).")
+        to_bound = of(m, "ratio_to_bound")
+        if not to_bound.empty:
+            out.append(f"{m} costs {to_bound.mean():.3f}x the bound on average (worst "
+                       f"{to_bound.max():.3f}x).")
     failed = d[d["cost"].isna()]
     if not failed.empty:
         out.append("No solution: " + ", ".join(
