@@ -27,8 +27,9 @@ Run: ``python benchmarks/bench_pyvrp.py [--sizes 200,1000] [--layouts uniform,re
 (PyVRP is not a runtime dependency). Prints size, layout, budget, both costs and the ratio
 (clustered-ls / PyVRP: below 1 means clustered-ls is ahead), and both wall times.
 ``--summarize FILE [FILE ...]`` reads saved outputs and prints, per size, layout kind and
-budget, how many runs clustered-ls is ahead, tied or behind in, with the ratios' geometric mean
-and the worst.
+budget, how many runs clustered-ls is ahead, tied or behind in, with the ratios' geometric mean,
+its 95% interval and the worst (``--by size,budget`` pools the layouts; ``--per-instance``
+counts the runs of one instance once).
 """
 
 from __future__ import annotations
@@ -163,19 +164,26 @@ def _instances(sizes: list[int], layouts: list[str], seed: int) -> list[tuple[in
 GROUPS: tuple[str, ...] = ("size", "layout", "budget")
 
 
-def summarize(paths: list[str], by: tuple[str, ...] = GROUPS) -> str:
+def summarize(paths: list[str], by: tuple[str, ...] = GROUPS, per_instance: bool = False) -> str:
     """One line per group of runs (by size, layout kind and budget, or those of them named in
     ``by``) from the table rows in the files ``paths`` (this script's output): runs, how many
     clustered-ls is ahead, tied (ratio 1.0000) or behind in, the geometric mean ratio with its
     95% interval (Student's t on the log ratios; ``-`` for a single run), the worst ratio, and
     the verdict: ``ahead`` when the interval lies below 1, ``behind`` when above, else
-    ``level``. Rows where PyVRP's result was infeasible are left out."""
+    ``level``. Rows where PyVRP's result was infeasible are left out.
+
+    With ``per_instance``, the runs of one instance (size, layout, seed and budget) count once,
+    as their geometric mean ratio, so the interval is about instances (those a new seed would
+    draw) rather than about repeated runs of the same few; the count column is then
+    ``instances``."""
     from scipy.stats import t as student
 
     bad = [g for g in by if g not in GROUPS]
     if bad or not by:
         raise ValueError(f"by is {by!r}; expected names from {list(GROUPS)}")
-    rows: dict[tuple[object, ...], list[float]] = {}
+    # per group, the ratios of each unit: an instance (per_instance) or a run (a row)
+    groups: dict[tuple[object, ...], dict[object, list[float]]] = {}
+    n_rows = 0
     for path in paths:
         for line in Path(path).read_text().splitlines():
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -185,9 +193,15 @@ def summarize(paths: list[str], by: tuple[str, ...] = GROUPS) -> str:
                 continue
             kind = "uniform" if cells[1].startswith("uniform") else "real"
             values = {"size": int(cells[0]), "layout": kind, "budget": float(cells[3])}
-            rows.setdefault(tuple(values[g] for g in by), []).append(float(cells[6]))
+            n_rows += 1
+            unit = tuple(cells[:4]) if per_instance else n_rows
+            groups.setdefault(tuple(values[g] for g in by), {}).setdefault(unit, []).append(
+                float(cells[6]))
+    rows = {key: [float(np.exp(np.log(r).mean())) for r in units.values()]
+            for key, units in groups.items()}
     head = {"size": "size", "layout": "layout", "budget": "budget_s"}
-    out = ["| " + " | ".join(head[g] for g in by) + " | runs | ahead | tied | behind | "
+    count = "instances" if per_instance else "runs"
+    out = ["| " + " | ".join(head[g] for g in by) + f" | {count} | ahead | tied | behind | "
            "geo-mean ratio | 95% interval | worst | verdict |",
            "|---" * (len(by) + 8) + "|"]
     for key, ratios in sorted(rows.items()):
@@ -224,9 +238,12 @@ def main(argv: list[str] | None = None) -> int:
                    help="print the summary of saved outputs of this script instead of running")
     p.add_argument("--by", default=",".join(GROUPS),
                    help="with --summarize: group the runs by these of size,layout,budget")
+    p.add_argument("--per-instance", action="store_true",
+                   help="with --summarize: the runs of one instance count once (their "
+                        "geometric mean)")
     args = p.parse_args(argv)
     if args.summarize:
-        print(summarize(args.summarize, tuple(args.by.split(","))))
+        print(summarize(args.summarize, tuple(args.by.split(",")), args.per_instance))
         return 0
     opts = _default_ls_options()
     for kv in args.ls_option:

@@ -112,6 +112,27 @@ def test_summarize_gives_the_interval_and_the_verdict_and_groups_as_asked(
         _bench().summarize([str(out)], by=("seed",))
 
 
+def test_per_instance_counts_the_runs_of_one_instance_once(tmp_path: Path) -> None:
+    """With per_instance, repeated runs of one (size, layout, seed, budget) are one sample,
+    their geometric mean ratio; other instances stay apart."""
+    out = tmp_path / "run.md"
+    out.write_text(
+        "| 1000 | uniform (1000/50) | 0 | 60 | 1 | 1 | 1.0040 | 60 | 60 |\n"
+        "| 1000 | uniform (1000/50) | 0 | 60 | 1 | 1 | 1.0000 | 60 | 60 |\n"
+        "| 1000 | uniform (1000/50) | 1 | 60 | 1 | 1 | 0.9980 | 60 | 60 |\n"
+        "| 1000 | uniform (1000/50) | 1 | 10 | 1 | 1 | 0.9900 | 10 | 10 |\n")
+    by_run = _bench().summarize([str(out)]).splitlines()
+    assert by_run[0].startswith("| size | layout | budget_s | runs |")
+    assert by_run[3].startswith("| 1000 | uniform | 60 | 3 | 1 | 1 | 1 | ")
+    lines = _bench().summarize([str(out)], per_instance=True).splitlines()
+    assert lines[0].startswith("| size | layout | budget_s | instances |")
+    assert lines[2].startswith("| 1000 | uniform | 10 | 1 | 1 | 0 | 0 | 0.9900 | - |")
+    seed0 = float(np.exp(np.log([1.004, 1.0]).mean()))
+    assert lines[3].startswith(f"| 1000 | uniform | 60 | 2 | 1 | 0 | 1 | "
+                               f"{np.exp((np.log(seed0) + np.log(0.998)) / 2):.4f} | ")
+    assert lines[3].endswith(f" | {seed0:.4f} | level |")
+
+
 def test_the_default_scale_is_1000_unless_the_extent_would_pass_max_units() -> None:
     """Instances of the usual size keep 1000; a wide one (a country's coordinates) gets the
     scale that puts its extent at MAX_UNITS integer units."""
