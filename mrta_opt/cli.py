@@ -269,6 +269,11 @@ def _solve(a: argparse.Namespace) -> int:
         options["write_model"] = a.write_model
     # the methods clamp both (mrta_opt.core.workers); the command line says so
     _note_clamped({"--n-jobs": a.n_jobs, "threads": options.get("threads")})
+    if a.method.startswith("clustered"):
+        # the first k-means imports scikit-learn (2-3 s), and a stop asked for during an
+        # import waits for its end: imported here, a Ctrl-C during it ends the run as one
+        # before any solve does (nothing written), and one during the solve stops it at once
+        import sklearn.cluster  # noqa: F401
     with contextlib.ExitStack() as stack, interrupt.handling():
         if a.dask is not None:
             _use_dask(stack, a.dask, a.method, a.n_jobs, options)
