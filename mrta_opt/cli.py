@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import json
 import sys
 import textwrap
@@ -254,7 +255,7 @@ def _use_dask(stack: contextlib.ExitStack, address: str, method: str, n_jobs: in
 def _solve(a: argparse.Namespace) -> int:
     from mrta_opt.core import interrupt
     from mrta_opt.core.io import check_output_path, read_instance, read_solution, write_solution
-    from mrta_opt.methods.registry import solve
+    from mrta_opt.methods.registry import get_spec, solve
 
     inst = read_instance(a.instance)
     # before the solve, so that a bad -o does not waste a long run
@@ -269,11 +270,10 @@ def _solve(a: argparse.Namespace) -> int:
         options["write_model"] = a.write_model
     # the methods clamp both (mrta_opt.core.workers); the command line says so
     _note_clamped({"--n-jobs": a.n_jobs, "threads": options.get("threads")})
-    if a.method.startswith("clustered"):
-        # the first k-means imports scikit-learn (2-3 s), and a stop asked for during an
-        # import waits for its end: imported here, a Ctrl-C during it ends the run as one
-        # before any solve does (nothing written), and one during the solve stops it at once
-        import sklearn.cluster  # noqa: F401
+    # imported before the handler: a Ctrl-C during them ends the run as one before any solve
+    # does (nothing written), and one during the solve stops it at once (MethodSpec.preload)
+    for module in get_spec(a.method).preload:
+        importlib.import_module(module)
     with contextlib.ExitStack() as stack, interrupt.handling():
         if a.dask is not None:
             _use_dask(stack, a.dask, a.method, a.n_jobs, options)
@@ -386,8 +386,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         if argv and argv[0] in EXTRA_COMMANDS:
-            import importlib
-
             module = importlib.import_module(EXTRA_COMMANDS[argv[0]][0])
             return int(module.main(argv[1:]))
         args = build_parser().parse_args(argv)

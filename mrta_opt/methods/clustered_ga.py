@@ -545,5 +545,6 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
 SPEC: MethodSpec = MethodSpec(
     "clustered-ga", _run, options=ClusteredGAOptions, takes_warm_start=True,
     default_time_limit=None, reproducible=True, objectives=ALL_OBJECTIVES,
+    preload=("sklearn.cluster",),
     summary="the paper: k-means, robots to clusters by linear assignment, a GA per cluster in "
     "parallel, the fitted stopping rule")

@@ -403,5 +403,6 @@ def _run_sum(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
 SPEC: MethodSpec = MethodSpec(
     "clustered-ls", _run, options=ClusteredLSOptions, takes_warm_start=True,
     default_time_limit=None, reproducible=True, objectives=ALL_OBJECTIVES,
+    preload=("sklearn.cluster",),
     summary="clustered-ga, then local search and ruin-and-recreate over all routes together; "
             "under a makespan objective, moves priced on the longest route")

@@ -263,4 +263,5 @@ SPEC: MethodSpec = MethodSpec(
 CLUSTERED_SPEC: MethodSpec = MethodSpec(
     "clustered-mmp", _run_clustered_mmp, options=ClusteredMMPOptions, takes_warm_start=False,
     scenario="fire", default_time_limit=None, reproducible=True, model="fire dispatch",
+    preload=("sklearn.cluster",),
     summary="k-means and assignment, then the learned dispatcher per cluster")

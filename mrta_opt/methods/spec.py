@@ -86,6 +86,10 @@ class MethodSpec:
         with another, :func:`mrta_opt.solve` refuses it (an ``InputError`` naming
         ``objective``) rather than optimise the wrong thing. The total length alone by default,
         so a user's heuristic is never judged on an objective it ignores.
+    preload
+        Modules the run imports on first use and that take long to import (scikit-learn's
+        k-means: 2-3 s). The command line imports them before it starts catching Ctrl-C, since
+        a stop asked for during an import waits for the import's end.
     """
 
     name: str
@@ -98,6 +102,7 @@ class MethodSpec:
     model: str = "routing"
     summary: str = ""
     objectives: tuple[str, ...] = ("sum",)
+    preload: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
@@ -113,6 +118,10 @@ class MethodSpec:
         if bad or not self.objectives:
             raise InputError("method", f"{self.name}: objectives is {self.objectives!r:.60}; "
                                        f"expected a non-empty tuple from {list(ALL_OBJECTIVES)}")
+        if not (isinstance(self.preload, tuple)
+                and all(isinstance(m, str) and m for m in self.preload)):
+            raise InputError("method", f"{self.name}: preload is {self.preload!r:.60}; expected "
+                                       "a tuple of module names")
         if self.scenario not in SCENARIOS:
             raise InputError("method", f"{self.name}: scenario is {self.scenario!r}; expected "
                                        f"one of {list(SCENARIOS)}")
