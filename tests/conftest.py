@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -55,3 +60,33 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             continue
         if "subprocess" in src or "sys.executable" in src or "_signal_when_solving" in src:
             item.add_marker(pytest.mark.subprocess)
+
+
+def _numba_cache_is_empty() -> bool:
+    """Whether numba's cache holds no kernel of the package yet (a clean clone)."""
+    root = os.environ.get("NUMBA_CACHE_DIR") or str(Path(__file__).parents[1] / "mrta_opt")
+    return next(Path(root).rglob("*.nbi"), None) is None
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """On a clean clone under ``pytest -n N``, compile the numba kernels once, in N processes,
+    before the workers start (tests/_warm.py says why). This hook runs before xdist's, which
+    starts the workers."""
+    config = session.config
+    workers = getattr(config.option, "numprocesses", None)
+    if hasattr(config, "workerinput") or not isinstance(workers, int) or workers < 2:
+        return
+    if not _numba_cache_is_empty():
+        return
+    t0 = time.perf_counter()
+    warm = Path(__file__).with_name("_warm.py")
+    procs = [subprocess.Popen([sys.executable, str(warm), str(k), str(workers)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for k in range(workers)]
+    failed = [err.strip().splitlines()[-1:] for p in procs
+              for _, err in [p.communicate()] if p.returncode != 0]
+    reporter = config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is not None:
+        note = f"; a part failed ({failed}), its tests compile as they go" if failed else ""
+        reporter.write_line(f"numba kernels compiled in {time.perf_counter() - t0:.0f} s by "
+                            f"{workers} processes before the workers start{note}")
