@@ -63,6 +63,9 @@ def _instances() -> dict[str, Callable[[], Instance]]:
     out["u400-s0-makespan"] = lambda: uniform(400, 20, 0, objective="makespan")
     out["u1200-s0"] = lambda: uniform(1200, 40, 0)
     out["fire2-s0"] = lambda: fire_case(2, 0)
+    out["u1000-r50-s0-nocap"] = lambda: uniform(1000, 50, 0, max_tasks_per_robot=None)
+    out["u300-r20-s0-nocap-makespan"] = lambda: uniform(300, 20, 0, max_tasks_per_robot=None,
+                                                        objective="makespan")
     return out
 
 
@@ -97,6 +100,20 @@ def rows() -> list[Row]:
     out.append(("u1200-s0", inst["u1200-s0"], "clustered-ls", {**_LS, "regions": 2}))
     out.append(("fire2-s0", inst["fire2-s0"], "mmp", {}))
     out.append(("fire2-s0", inst["fire2-s0"], "clustered-mmp", {}))
+    # the auctions of issue 27: they stop by themselves, so every row is clock-free
+    auction_keys = [*small, "case4-s0", "case5-s0-makespan", "u400-s0-makespan", "u1200-s0",
+                    "fire2-s0", "u300-r20-s0-nocap-makespan"]
+    for key in auction_keys:
+        for m in ("ssi", "psi", "cbba", "hungarian"):
+            out.append((key, inst[key], m, {}))
+    for key in ("case2-s0", "case3-s1-closed", "case4-s0", "matrix30-s0",
+                "u300-r20-s0-nocap-makespan"):
+        for graph in ("ring", "line"):
+            out.append((key, inst[key], "cbba", {"graph": graph}))
+    for key in ("case4-s0", "u300-r20-s0-nocap-makespan"):  # connected at seed 0
+        out.append((key, inst[key], "cbba", {"graph": "random:0.4"}))
+    out.append(("case2-s0-sum+makespan", inst["case2-s0-sum+makespan"], "ssi", {"rule": "miniave"}))
+    out.append(("u1000-r50-s0-nocap", inst["u1000-r50-s0-nocap"], "cbba", {}))
     return out
 
 
@@ -130,9 +147,12 @@ def main(argv: list[str] | None = None) -> int:
     group.add_argument("--write", help="record the rows in this JSON file")
     group.add_argument("--against", help="compare the rows with this JSON file")
     ap.add_argument("--n-jobs", type=int, default=2, help="rows run side by side")
-    ap.add_argument("--only", default="", help="run only rows whose name contains this")
+    ap.add_argument("--only", default="",
+                    help="run only rows whose name contains this (or one of these, "
+                         "separated by commas)")
     args = ap.parse_args(argv)
-    todo = [r for r in rows() if args.only in _name(r[0], r[2], r[3])]
+    wanted = args.only.split(",")
+    todo = [r for r in rows() if any(w in _name(r[0], r[2], r[3]) for w in wanted)]
     print(f"{len(todo)} rows on {args.n_jobs} workers", flush=True)
     t0 = time.perf_counter()
     done = Parallel(n_jobs=args.n_jobs, verbose=0)(delayed(run_row)(r) for r in todo)
