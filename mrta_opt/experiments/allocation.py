@@ -51,7 +51,8 @@ from mrta_opt.core.solution import Solution
 from mrta_opt.core.validate import Anything, Choice, Interval, Names
 from mrta_opt.methods.registry import available_methods, solve
 
-__all__ = ["AUCTIONS", "AllocationConfig", "main", "markdown", "plot_gaps", "run"]
+__all__ = ["AUCTIONS", "AllocationConfig", "layout_path", "main", "markdown", "plot_gaps", "run",
+           "section_table"]
 
 #: What the section says of the rows of a real layout.
 LAYOUT_NOTE = " (on a layout, over placements of the robots; its bound the certified one)"
@@ -59,13 +60,15 @@ LAYOUT_NOTE = " (on a layout, over placements of the robots; its bound the certi
 AUCTIONS = ("ssi", "psi", "cbba", "hungarian")
 
 
-def _whole_tuple(low: int, allowed: Sequence[int] | None = None) -> Anything:
+def _whole_tuple(low: int, allowed: Sequence[int] | None = None,
+                 nonempty: bool = True) -> Anything:
     def ok(v: Any) -> bool:
-        return (isinstance(v, tuple) and len(v) > 0
+        return (isinstance(v, tuple) and (len(v) > 0 or not nonempty)
                 and all(isinstance(x, int) and not isinstance(x, bool) and x >= low
                         and (allowed is None or x in allowed) for x in v))
 
-    what = f"a non-empty list of {'cases from ' + str(list(allowed)) if allowed else 'seeds >= 0'}"
+    what = (f"a {'non-empty ' if nonempty else ''}list of "
+            f"{'cases from ' + str(list(allowed)) if allowed else 'seeds >= 0'}")
     return Anything(what, ok)
 
 
@@ -80,14 +83,15 @@ def _graphs(v: Any) -> bool:
     return True
 
 
-def _layout_path(name: str) -> Path:
+def layout_path(name: str) -> Path:
+    """The national TSP set ``name`` of ``benchmarks/data`` (``uy734``: ``uy734.tsp``)."""
     from mrta_opt.experiments.layouts import DATA
 
     return DATA / f"{name}.tsp"
 
 
 def _layouts(v: Any) -> bool:
-    return isinstance(v, tuple) and all(isinstance(x, str) and _layout_path(x).is_file()
+    return isinstance(v, tuple) and all(isinstance(x, str) and layout_path(x).is_file()
                                         for x in v)
 
 
@@ -95,8 +99,9 @@ def _layouts(v: Any) -> bool:
 class AllocationConfig(Checked):
     """What one run measures; checked when made."""
 
-    cases: tuple[int, ...] = option((1, 2, 3, 4, 5), _whole_tuple(1, sorted(PAPER_CASES)),
-                                    "Table 1 cases")
+    cases: tuple[int, ...] = option((1, 2, 3, 4, 5),
+                                    _whole_tuple(1, sorted(PAPER_CASES), nonempty=False),
+                                    "Table 1 cases (none: the layouts alone)")
     seeds: tuple[int, ...] = option((0, 1), _whole_tuple(0), "instance (and method) seeds")
     objective: str = option("sum", Choice(OBJECTIVES), "the objective every instance states")
     layouts: tuple[str, ...] = option((), Anything(
@@ -116,6 +121,8 @@ class AllocationConfig(Checked):
                                      "seconds of the certified bound")
 
     def check_together(self) -> None:
+        if not self.cases and not self.layouts:
+            raise InputError("cases", "is empty and no layouts are given; expected either")
         missing = [m for m in (*AUCTIONS, *self.references) if m not in available_methods()]
         if missing:
             raise InputError("references", f"needs {missing}, which are not installed")
@@ -168,7 +175,7 @@ def _instances(cfg: AllocationConfig) -> Iterator[tuple[str, int, Instance, bool
 
         for name in cfg.layouts:
             for seed in cfg.seeds:
-                inst = layout_instance(_layout_path(name), seed)
+                inst = layout_instance(layout_path(name), seed)
                 yield name, seed, inst.with_(objective=cfg.objective), False
 
 
@@ -216,10 +223,10 @@ def run(cfg: AllocationConfig, progress: bool = True) -> pd.DataFrame:
 def markdown(df: pd.DataFrame, cfg: AllocationConfig, wall_s: float,
              command: str = "python -m mrta_opt.experiments.allocation") -> str:
     """The report section: mean gap and time per case and method over the seeds."""
-    order = [*dict.fromkeys(df["method"])]
     where = f" and the real layouts {', '.join(cfg.layouts)}" if cfg.layouts else ""
+    cases = f"Table 1 cases {', '.join(map(str, cfg.cases))}" if cfg.cases else "No Table 1 case"
     lines = ["## MRTA allocation methods", "",
-             f"Table 1 cases {', '.join(map(str, cfg.cases))}{where}, seeds "
+             f"{cases}{where}, seeds "
              f"{', '.join(map(str, cfg.seeds))}, objective `{cfg.objective}`, the default cap "
              f"(docs/PROBLEM.md), open routes. Gap: `(cost - bound) / bound` against the best "
              f"proven bound of the instance (the certified bound, {cfg.bound_time_limit:g} s, or "
@@ -227,7 +234,20 @@ def markdown(df: pd.DataFrame, cfg: AllocationConfig, wall_s: float,
              f"references ran {cfg.reference_time_limit:g} s; the auctions stop by "
              "themselves. Time: the method's own seconds. Mean over the seeds"
              f"{LAYOUT_NOTE if where else ''}.", "",
-             "| instance | N_t x N_a | method | gap % | time s | CBBA rounds | CBBA messages |",
+             *section_table(df)]
+    src = df[df["method"] == "bound"]["status"].value_counts().to_dict()
+    lines += ["", f"Bound rows: the mean bound; its source per instance: {src}. "
+              f"Command: `{command}` ({wall_s:.0f} s on "
+              f"{_machine()}).", ""]
+    return "\n".join(lines)
+
+
+def section_table(df: pd.DataFrame) -> list[str]:
+    """The section's table, one line per place and method (in the rows' order): the mean gap
+    in per cent, the mean time, CBBA's mean rounds and messages; a ``bound`` row gives the
+    mean bound beside its name. ``df`` has this module's columns (:func:`run`)."""
+    order = [*dict.fromkeys(df["method"])]
+    lines = ["| instance | N_t x N_a | method | gap % | time s | CBBA rounds | CBBA messages |",
              "|---|---|---|---|---|---|---|"]
     for place, part in df.groupby("place", sort=False):
         size = f"{int(part['n_tasks'].iloc[0])} x {int(part['n_robots'].iloc[0])}"
@@ -237,17 +257,14 @@ def markdown(df: pd.DataFrame, cfg: AllocationConfig, wall_s: float,
                 continue
             rounds = r["cbba_rounds"].dropna() if "cbba_rounds" in r else pd.Series()
             msgs = r["cbba_messages"].dropna() if "cbba_messages" in r else pd.Series()
-            gap = "" if m == "bound" else f"{100 * r['gap'].mean():.2f}"
+            mean_gap = r["gap"].mean()
+            gap = "" if m == "bound" or pd.isna(mean_gap) else f"{100 * mean_gap:.2f}"
             cost = f"{r['cost'].mean():.1f}" if m == "bound" else ""
             lines.append(f"| {place} | {size} | {m}{' ' + cost if cost else ''} | {gap} | "
-                         f"{r['time_s'].mean():.2f} | "
+                         f"{r['time_s'].mean():.3f} | "
                          f"{f'{rounds.mean():.1f}' if len(rounds) else ''} | "
                          f"{f'{msgs.mean():,.0f}' if len(msgs) else ''} |")
-    src = df[df["method"] == "bound"]["status"].value_counts().to_dict()
-    lines += ["", f"Bound rows: the mean bound; its source per instance: {src}. "
-              f"Command: `{command}` ({wall_s:.0f} s on "
-              f"{_machine()}).", ""]
-    return "\n".join(lines)
+    return lines
 
 
 def _machine() -> str:
@@ -255,11 +272,8 @@ def _machine() -> str:
             f"{platform.python_version()}")
 
 
-def plot_gaps(df: pd.DataFrame, path: Path) -> None:
-    """Mean gap against instance size, one line per method."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+def plot_gaps(df: pd.DataFrame, ax: Any = None) -> Any:
+    """Mean gap against instance size, one line per method; returns the axes."""
     import matplotlib.pyplot as plt
 
     d = df[df["method"] != "bound"]
@@ -269,7 +283,8 @@ def plot_gaps(df: pd.DataFrame, path: Path) -> None:
     first = d.groupby("place", sort=False).first()
     sizes = {p: f"{int(first.loc[p, 'n_tasks'])}x{int(first.loc[p, 'n_robots'])}"
              for p in places}
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 4.5))
     for m in [*dict.fromkeys(d["method"])]:
         if m in mean:
             ax.plot(range(len(places)), 100 * mean[m].to_numpy(), marker="o", label=m)
@@ -281,6 +296,17 @@ def plot_gaps(df: pd.DataFrame, path: Path) -> None:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
     ax.set_title("MRTA allocation methods: gap against size")
+    return ax
+
+
+def _save_gaps(df: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    plot_gaps(df, ax)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -360,7 +386,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     command = " ".join(["python -m mrta_opt.experiments.allocation", *args])
     (out / "allocation.md").write_text(markdown(df, cfg, wall, command))
-    plot_gaps(df, out / "allocation_gap.png")
+    _save_gaps(df, out / "allocation_gap.png")
     print(f"{len(df)} rows in {wall:.0f} s; allocation.md, allocation.csv, allocation_gap.png "
           f"in {out}/")
     return EXIT_OK

@@ -51,6 +51,13 @@ def parse_method_seconds(text: str) -> dict[str, float]:
     return out
 
 
+def _names(text: str) -> tuple[str, ...]:
+    """``a,b`` as ``("a", "b")``; ``none`` (or nothing) as ``()``."""
+    if text.strip().lower() == "none":
+        return ()
+    return tuple(x.strip() for x in text.split(",") if x.strip())
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``python -m mrta_opt.compare``."""
     from mrta_opt.core.commandline import Parser
@@ -81,6 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="worker processes (default 2, at most the cores; 1 with --n-jobs "
                         "other than 1): units of ortools and milp run beside each other, every "
                         "other unit alone; 1 runs them one after the other")
+    p.add_argument("--allocation-layouts", type=_names, default=None, metavar="NAMES",
+                   help="real layouts of the section 'MRTA allocation methods' (default "
+                        "zi929,lu980; 'none': the Table 1 cases alone)")
     p.add_argument("--out", default="results", help="output folder (default results/)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--objective", default=None,
@@ -111,7 +121,8 @@ def config_from_args(a: argparse.Namespace) -> RunConfig:
                       ("time_limit", "milp_time_limit"),
                       ("ortools_time_limit", "ortools_time_limit"),
                       ("ga_time_cap", "ga_time_cap"), ("time_limits", "time_limits"),
-                      ("n_jobs", "n_jobs"), ("workers", "workers")):
+                      ("n_jobs", "n_jobs"), ("workers", "workers"),
+                      ("allocation_layouts", "allocation_layouts")):
         v = getattr(a, arg)
         if v is not None:
             kw[name] = v

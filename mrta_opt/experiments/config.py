@@ -20,12 +20,18 @@ from mrta_opt.core.instance import OBJECTIVES
 from mrta_opt.core.workers import check_n_jobs
 from mrta_opt.methods.registry import available_methods, get_spec
 
-__all__ = ["DEFAULT_FIRE_METHODS", "DEFAULT_METHODS", "INSTANCE_SUFFIXES", "RunConfig", "UnitKey",
-           "find_instances", "methods_for", "optimises"]
+__all__ = ["DEFAULT_ALLOCATION_LAYOUTS", "DEFAULT_FIRE_METHODS", "DEFAULT_METHODS",
+           "INSTANCE_SUFFIXES", "RunConfig", "UnitKey", "find_instances", "methods_for",
+           "optimises"]
 
-#: Routing methods in the order they run for each instance (milp last: it is warm-started).
-DEFAULT_METHODS = ("nearest", "assignment", "clustered-ga", "clustered-ls", "ortools", "ga",
-                   "milp")
+#: Routing methods in the order they run for each instance (milp last: it is warm-started). The
+#: MRTA literature's allocation methods (ssi, psi, cbba, hungarian; issue 27) stop by
+#: themselves in well under a second on the Table 1 cases.
+DEFAULT_METHODS = ("nearest", "assignment", "ssi", "psi", "cbba", "hungarian", "clustered-ga",
+                   "clustered-ls", "ortools", "ga", "milp")
+#: The real layouts of the report's section "MRTA allocation methods" (national TSP sets of
+#: benchmarks/data, robots at the cities drawn by placement seed 0; docs/METHODS.md).
+DEFAULT_ALLOCATION_LAYOUTS = ("zi929", "lu980")
 #: Imitation-learning methods the default run adds; they run on the fire scenario of the same
 #: case sizes (their spec says ``scenario="fire"``).
 DEFAULT_FIRE_METHODS = ("mmp", "clustered-mmp")
@@ -125,6 +131,15 @@ class RunConfig:
         ``"makespan"`` or ``"sum+makespan"`` with weight 1), so every cost, bound and gap is
         of it; ``None``: as the instances state (the Table 1 cases: ``"sum"``). A method that
         does not optimise it (its spec's ``objectives``) is refused here.
+    allocation_layouts
+        Real layouts (national TSP sets of ``benchmarks/data``, robots placed by seed 0) on
+        which the report's section "MRTA allocation methods" runs the auctions beside
+        ``clustered-ga``, ``clustered-ls`` and ``ortools`` (``ortools_time_limit``) and the
+        certified bound (``allocation_bound_time_limit``), through
+        :func:`mrta_opt.experiments.allocation.run`; only on the Table 1 cases, and when the
+        run has an auction among its methods. ``()``: the cases alone.
+    allocation_bound_time_limit
+        Seconds of the certified bound on each of those layouts.
     """
 
     cases: tuple[int, ...] = (1, 2, 3, 4, 5)
@@ -144,9 +159,12 @@ class RunConfig:
     hang_factor: float = 3.0
     hang_grace_s: float = 60.0
     objective: str | None = None
+    allocation_layouts: tuple[str, ...] = DEFAULT_ALLOCATION_LAYOUTS
+    allocation_bound_time_limit: float = 5.0
 
     def __post_init__(self) -> None:
-        for name in ("cases", "seeds", "methods", "instances", "warm_started", "side_by_side"):
+        for name in ("cases", "seeds", "methods", "instances", "warm_started", "side_by_side",
+                     "allocation_layouts"):
             v = getattr(self, name)
             if isinstance(v, str) or not isinstance(v, tuple | list):
                 raise InputError(name, f"is {v!r:.60}; expected a tuple")
@@ -181,7 +199,9 @@ class RunConfig:
         object.__setattr__(self, "instances", tuple(files))
         # checked here, not per unit: otherwise every unit becomes a failure row
         check_n_jobs(self.n_jobs)
-        for name in ("milp_time_limit", "ortools_time_limit", "ga_time_cap"):
+        _check_layouts(self.allocation_layouts)
+        for name in ("milp_time_limit", "ortools_time_limit", "ga_time_cap",
+                     "allocation_bound_time_limit"):
             _check_seconds(name, getattr(self, name))
         if not isinstance(self.time_limits, Mapping):
             raise InputError("time_limits", f"is {self.time_limits!r:.60}; expected a mapping "
@@ -213,7 +233,7 @@ class RunConfig:
                         and optimises(m, changes.get("objective")))
         kw: dict[str, Any] = {"cases": (1, 2), "seeds": (0,), "methods": methods,
                               "milp_time_limit": 5.0, "ortools_time_limit": 1.0,
-                              "ga_time_cap": 3.0, **changes}
+                              "ga_time_cap": 3.0, "allocation_layouts": (), **changes}
         return cls(**kw)
 
     def worker_processes(self) -> int:
@@ -239,6 +259,16 @@ class RunConfig:
             return get_spec(method).default_time_limit
         except InputError:  # cannot be imported: the unit itself reports why, as a failure row
             return None
+
+
+def _check_layouts(names: tuple[Any, ...]) -> None:
+    from mrta_opt.experiments.allocation import layout_path
+
+    for name in names:
+        if not isinstance(name, str) or not layout_path(name).is_file():
+            raise InputError("allocation_layouts", f"has {name!r:.60}; expected the name of a "
+                                                   "national TSP set of benchmarks/data "
+                                                   "(uy734, zi929, lu980, ...)")
 
 
 def _check_method(field_name: str, m: Any) -> None:

@@ -450,12 +450,32 @@ def _side_by_side(config: RunConfig, df: pd.DataFrame) -> str:
             "its time being a measurement.")
 
 
+def _allocation(rows: pd.DataFrame, out: Path, config: RunConfig, machine: str) -> list[str]:
+    """The section "MRTA allocation methods": its table, ``allocation.csv`` and its figure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mrta_opt.experiments import allocation_section as section
+    from mrta_opt.experiments.allocation import plot_gaps
+
+    atomic_write_text(out / "allocation.csv", rows.to_csv(index=False))
+    fig, ax = plt.subplots(layout="constrained", figsize=(8, 4.5))
+    plot_gaps(rows, ax)
+    _save_fig(fig, out / section.FIGURE, machine)
+    return section.markdown(rows, config)
+
+
 def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: Path,
                  config: RunConfig, *, machine: str, command: str,
-                 instances: Mapping[str, Instance] | None = None) -> None:
+                 instances: Mapping[str, Instance] | None = None,
+                 allocation: pd.DataFrame | None = None) -> None:
     """Write ``runs.csv``, the tables (CSV, Markdown, LaTeX), the figures and ``report.md``.
 
-    ``instances`` are the user's instances by row key, when the run was on files."""
+    ``instances`` are the user's instances by row key, when the run was on files;
+    ``allocation`` the rows of the section "MRTA allocation methods"
+    (:mod:`mrta_opt.experiments.allocation_section`), written to ``allocation.csv``."""
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "runs.csv", df.to_csv(index=False))
     tables: dict[str, pd.DataFrame] = {"gap": gap_table(df), "speedup": speedup_table(df)}
@@ -511,6 +531,8 @@ def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: 
         "",
         markdown_table(tables["speedup"], ".2f"),
     ]
+    if allocation is not None and not allocation.empty:
+        md += _allocation(allocation, out, config, machine)
     for name in ("table2_clustered_ga", "table3_ga", "table4_mmp_time", "table5_mmp_profit"):
         if name in tables:
             md += [f"## Paper {name.split('_')[0].replace('table', 'Table ')}: paper beside "

@@ -1,0 +1,68 @@
+"""The section "MRTA allocation methods" of the compare harness's report (issue 27): the
+auctions' rows beside the references and the bound, on a Table 1 case (the harness's rows) and
+on a real layout (the allocation experiment's), none below its proven bound."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from mrta_opt.experiments.allocation import AUCTIONS
+from mrta_opt.experiments.allocation_section import FIGURE
+from mrta_opt.experiments.compare import RunConfig, run
+
+METHODS = (*AUCTIONS, "clustered-ls", "ortools")
+
+
+def test_the_report_holds_the_section_with_every_method_and_no_cost_below_the_bound(
+        tmp_path: Path) -> None:
+    """Case 1 and berlin52: a row per method and place, a bound row each, CBBA's rounds and
+    messages, the figure; every cost at least the place's proven bound; a rerun reads the
+    layout's rows from the cache and writes the same section."""
+    cfg = RunConfig(cases=(1,), seeds=(0,), methods=(*METHODS, "milp"),
+                    ortools_time_limit=0.5, milp_time_limit=10,
+                    allocation_layouts=("berlin52",), allocation_bound_time_limit=2)
+    df = run(cfg, out=tmp_path, progress=False)
+    assert set(AUCTIONS) <= set(df["method"])
+    text = (tmp_path / "report.md").read_text()
+    assert "## MRTA allocation methods" in text
+    section = text.split("## MRTA allocation methods", 1)[1].split("\n## ", 1)[0]
+    for place, size in (("case 1", "20 x 4"), ("berlin52", "50 x 2")):
+        for m in (*METHODS, "bound"):
+            assert f"| {place} | {size} | {m}" in section, (place, m)
+    assert f"![{FIGURE}]({FIGURE})" in section
+    assert (tmp_path / FIGURE).stat().st_size > 1000
+
+    rows = pd.read_csv(tmp_path / "allocation.csv")
+    assert list(dict.fromkeys(rows["place"])) == ["case 1", "berlin52"]
+    for _, part in rows.groupby("place"):
+        bound = part[part["method"] == "bound"]
+        assert len(bound) == 1 and bound["cost"].iloc[0] > 0
+        methods = part[part["method"] != "bound"]
+        assert set(methods["method"]) == set(METHODS)
+        # every cost passed the independent check: none may beat a proven bound
+        assert (methods["cost"] >= bound["cost"].iloc[0] * (1 - 1e-9)).all()
+        assert (methods["gap"] >= -1e-9).all()
+    case = rows[rows["place"] == "case 1"]
+    # the case's rows are the harness's own: the same costs and the same best bound
+    for m in METHODS:
+        assert case[case["method"] == m]["cost"].iloc[0] == df[df["method"] == m]["cost"].iloc[0]
+    assert case["bound"].iloc[0] == df["best_bound"].iloc[0]
+    cbba = rows[rows["method"] == "cbba"]
+    assert (cbba["cbba_rounds"] >= 1).all() and (cbba["cbba_messages"] > 0).all()
+    assert (cbba["cbba_rounds"] <= cbba["cbba_round_bound"]).all()
+
+    notes: list[str] = []
+    run(cfg, out=tmp_path, progress=False, log=notes.append)
+    assert not any("layouts" in n for n in notes)  # the layout's rows came from the cache
+    assert (tmp_path / "report.md").read_text().split("## MRTA allocation methods", 1)[1] \
+        .split("\n## ", 1)[0] == section
+
+
+def test_no_section_without_an_auction_or_on_the_users_files() -> None:
+    """The section needs an auction among the methods, and the Table 1 cases."""
+    from mrta_opt.experiments.allocation_section import wanted
+
+    assert wanted(RunConfig(cases=(1,), methods=("ssi", "nearest")))
+    assert not wanted(RunConfig(cases=(1,), methods=("nearest",)))
