@@ -49,9 +49,10 @@ from mrta_opt.core.options import Checked, option
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.core.validate import Anything, Choice, Interval, Names
+from mrta_opt.experiments.tsp_sets import layout_instance, layout_path
 from mrta_opt.methods.registry import available_methods, solve
 
-__all__ = ["AUCTIONS", "AllocationConfig", "layout_path", "main", "markdown", "plot_gaps", "run",
+__all__ = ["AUCTIONS", "AllocationConfig", "main", "markdown", "plot_gaps", "run",
            "section_table"]
 
 #: What the section says of the rows of a real layout.
@@ -81,13 +82,6 @@ def _graphs(v: Any) -> bool:
     except InputError:
         return False
     return True
-
-
-def layout_path(name: str) -> Path:
-    """The national TSP set ``name`` of ``benchmarks/data`` (``uy734``: ``uy734.tsp``)."""
-    from mrta_opt.experiments.layouts import DATA
-
-    return DATA / f"{name}.tsp"
 
 
 def _layouts(v: Any) -> bool:
@@ -171,8 +165,6 @@ def _instances(cfg: AllocationConfig) -> Iterator[tuple[str, int, Instance, bool
         for seed in cfg.seeds:
             yield f"case {case}", seed, paper_case(case, seed, objective=cfg.objective), True
     if cfg.layouts:
-        from mrta_opt.experiments.layouts import layout_instance
-
         for name in cfg.layouts:
             for seed in cfg.seeds:
                 inst = layout_instance(layout_path(name), seed)

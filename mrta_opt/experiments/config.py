@@ -18,6 +18,7 @@ from mrta_opt.core.errors import InputError
 from mrta_opt.core.generate import PAPER_CASES
 from mrta_opt.core.instance import OBJECTIVES
 from mrta_opt.core.workers import check_n_jobs
+from mrta_opt.experiments.tsp_sets import layout_path
 from mrta_opt.methods.registry import available_methods, get_spec
 
 __all__ = ["DEFAULT_ALLOCATION_LAYOUTS", "DEFAULT_FIRE_METHODS", "DEFAULT_METHODS",
@@ -262,8 +263,6 @@ class RunConfig:
 
 
 def _check_layouts(names: tuple[Any, ...]) -> None:
-    from mrta_opt.experiments.allocation import layout_path
-
     for name in names:
         if not isinstance(name, str) or not layout_path(name).is_file():
             raise InputError("allocation_layouts", f"has {name!r:.60}; expected the name of a "

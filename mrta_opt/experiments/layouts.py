@@ -42,8 +42,8 @@ from mrta_opt.core import interrupt
 from mrta_opt.core.budget import Budget
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.generate import uniform
-from mrta_opt.core.instance import Instance, default_cap
-from mrta_opt.core.io import atomic_write_bytes, atomic_write_text, read_tsplib, write_instance
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.io import atomic_write_bytes, atomic_write_text, write_instance
 from mrta_opt.core.options import Options
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
@@ -53,22 +53,19 @@ from mrta_opt.experiments.compare import RunInterrupted
 from mrta_opt.experiments.compare import run as run_harness
 from mrta_opt.experiments.config import RunConfig
 from mrta_opt.experiments.provenance import machine
+from mrta_opt.experiments.tsp_sets import DATA, TASKS_PER_ROBOT, layout_instance
 from mrta_opt.methods.registry import available_methods, get_spec, register
 from mrta_opt.methods.spec import MethodSpec
 
 __all__ = ["BOUND", "DEFAULT_LAYOUTS", "Layout", "layout_instance", "layout_table", "main",
            "parse_layouts", "run", "summary", "verdict"]
 
-#: Where the national TSP sets of this repository are (a source checkout).
-DATA = Path(__file__).resolve().parents[2] / "benchmarks" / "data"
 #: The default run: three 700-1,000-city countries, three placements each, and Japan once.
 DEFAULT_LAYOUTS = "uy734,zi929,lu980,ja9847:0"
 #: The name of the certified lower bound's rows.
 BOUND = "certified-bound"
 #: The alternative decompositions run beside the paper's k-means, when installed.
 DEFAULT_DECOMPOSITIONS = ("robots",)
-#: Tasks per robot: ``N_a = round(N / (TASKS_PER_ROBOT + 1))`` of a set's ``N`` cities.
-TASKS_PER_ROBOT = 20
 #: Seconds for ``ortools`` and the bound: up to 2,000 cities, and above.
 LIMITS_SMALL = {"ortools": 30.0, BOUND: 60.0}
 LIMITS_LARGE = {"ortools": 60.0, BOUND: 120.0}
@@ -129,22 +126,6 @@ def parse_layouts(text: str, seeds: Sequence[int] = (0, 1, 2),
     if not out:
         raise InputError("layouts", f"is {text!r}; expected at least one NAME")
     return out
-
-
-def layout_instance(path: str | Path, seed: int,
-                    tasks_per_robot: int = TASKS_PER_ROBOT) -> Instance:
-    """The instance of a TSP set's cities with robots at ``round(N / (tasks_per_robot + 1))``
-    cities drawn by ``default_rng(seed)``; the other cities are the tasks (module docstring)."""
-    src = read_tsplib(path)  # its first city is a robot there: the cities are both parts
-    xy = np.vstack([src.robots, src.tasks])
-    n = len(xy)
-    n_a = max(1, round(n / (tasks_per_robot + 1)))
-    starts = np.random.default_rng(seed).choice(n, size=n_a, replace=False)
-    is_start = np.zeros(n, dtype=bool)
-    is_start[starts] = True
-    # the robots in the order drawn, the tasks in the file's order
-    return Instance(xy[starts], xy[~is_start], max_tasks_per_robot=default_cap(n - n_a, n_a),
-                    return_to_start=False, name=f"{Path(path).stem}-robots{seed}")
 
 
 # ---------------------------------------------------------------- the methods of the run

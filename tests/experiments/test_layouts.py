@@ -10,6 +10,7 @@ import pytest
 
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import default_cap
+from mrta_opt.core.io import read_tsplib
 from mrta_opt.experiments import layouts as L
 
 QA194 = Path(__file__).resolve().parents[2] / "benchmarks" / "data" / "qa194.tsp"
@@ -35,7 +36,7 @@ def test_layout_instance_places_robots_at_cities(tmp_path: Path) -> None:
     assert not np.array_equal(a.robots, c.robots)
     # every city is a start or a task, once
     cities = np.vstack([a.robots, a.tasks])
-    src = L.read_tsplib(path)
+    src = read_tsplib(path)
     every = np.vstack([src.robots, src.tasks])
     assert sorted(map(tuple, cities)) == sorted(map(tuple, every))
 
