@@ -1,4 +1,5 @@
-"""Tables 4 and 5 analogues for MMP and clustered MMP on the fire scenario (paper section 7).
+"""Tables 4 and 5 analogues for MMP and clustered MMP on the fire scenario (paper section 7),
+with the MRTA auctions' mission scores beside them (Table 5 analogue).
 
 Usage: ``python benchmarks/bench_mmp.py [--seeds 0,1,2,3,4] [--cases 1,2,3,4,5] [--repeats 3]``
 
@@ -93,7 +94,7 @@ def main() -> None:
 
     t0 = time.perf_counter()
     df = evaluate_cases(w_main, a.cases, a.seeds, repeats=a.repeats, check=check)
-    print(f"\n{len(a.cases)} cases x {len(a.seeds)} seeds x 4 methods in "
+    print(f"\n{len(a.cases)} cases x {len(a.seeds)} seeds x {df.method.nunique()} methods in "
           f"{time.perf_counter() - t0:.1f} s; fire instances: 100 m arena, no cap, speed 1 m/s, "
           "service 5 s, decay 0.2 %/s")
     print("\nTable 4 analogue: planning effort (mean ± sd over seeds; median of "

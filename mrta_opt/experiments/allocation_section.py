@@ -10,7 +10,12 @@ bound, in two parts:
 * on real layouts (``RunConfig.allocation_layouts``), the rows of the allocation experiment
   (:func:`mrta_opt.experiments.allocation.run`, placement seed 0, the references under
   OR-Tools' time limit, the certified bound alone as in that experiment), cached in the run's
-  ``.cache/`` so a rerun redoes nothing.
+  ``.cache/`` so a rerun redoes nothing;
+* on the fire scenario of the same cases and seeds, when the run has ``mmp`` or
+  ``clustered-mmp``: each auction's mission score beside theirs (:func:`fire_rows`; the
+  auctions allocate on the fire instance as a routing problem and their routes are scored by
+  :func:`mrta_opt.experiments.fire.auction_mission`, that is by the MMP methods' own
+  :func:`~mrta_opt.blocks.imitation.mission.mission_metrics`).
 
 Both are put in the allocation experiment's columns and drawn by its table and figure code
 (:func:`~mrta_opt.experiments.allocation.section_table`,
@@ -34,8 +39,8 @@ from mrta_opt.experiments.allocation import AUCTIONS, AllocationConfig, section_
 from mrta_opt.experiments.allocation import run as run_allocation
 from mrta_opt.experiments.config import RunConfig
 
-__all__ = ["FIGURE", "REFERENCES", "SECTION_METHODS", "case_rows", "layout_rows", "markdown",
-           "wanted"]
+__all__ = ["FIGURE", "FIRE_METHODS", "REFERENCES", "SECTION_METHODS", "case_rows", "fire_markdown",
+           "fire_rows", "layout_rows", "markdown", "wanted"]
 
 #: The toolkit's methods the section puts beside the auctions, when the run has them.
 REFERENCES = ("clustered-ga", "clustered-ls", "ortools")
@@ -44,6 +49,8 @@ SECTION_METHODS = (*AUCTIONS, *REFERENCES)
 #: The section's figure: gap against size per method.
 FIGURE = "fig_allocation_gap.png"
 _FAILED = ("error", "hung", "crashed")
+#: The imitation-learning methods whose mission scores the auctions' are set beside.
+FIRE_METHODS = ("mmp", "clustered-mmp")
 
 
 def wanted(cfg: RunConfig) -> bool:
@@ -150,3 +157,64 @@ def markdown(rows: pd.DataFrame, cfg: RunConfig) -> list[str]:
     return ["## MRTA allocation methods", "", text, "", *section_table(rows), "",
             f"Bound rows: the mean bound beside the name; proved by: {sources}. All rows: "
             "`allocation.csv`.", "", f"![{FIGURE}]({FIGURE})", ""]
+
+
+def fire_rows(df: pd.DataFrame, cfg: RunConfig) -> pd.DataFrame:
+    """Mission scores on the fire scenario of the run's cases and seeds: the harness's rows of
+    ``mmp`` and ``clustered-mmp`` (their ``info``), and each auction's, solved here on the same
+    fire instance and scored by :func:`~mrta_opt.experiments.fire.auction_mission` (empty when
+    the run has no fire row)."""
+    from mrta_opt.experiments.fire import auction_mission
+    from mrta_opt.experiments.places import case_instance
+
+    if df.empty or "scenario" not in df or "case" not in df:
+        return pd.DataFrame()
+    fire = df[(df["scenario"] == "fire") & df["method"].isin(FIRE_METHODS)
+              & ~df["status"].isin(_FAILED)]
+    rows: list[dict[str, Any]] = []
+    if not fire.empty:  # load each auction's compiled kernels once, untimed (as the workers do)
+        for m in AUCTIONS:
+            auction_mission(case_instance(1, 10_000, fire=True), m, 0)
+    for _, part in fire.groupby(["case", "seed"], sort=True):
+        case, seed = int(part["case"].iloc[0]), int(part["seed"].iloc[0])
+        inst = case_instance(case, seed, fire=True)
+        common = {"case": case, "n_tasks": inst.n_tasks, "n_robots": inst.n_robots, "seed": seed}
+        for _, r in part.iterrows():
+            rows.append({**common, "method": r["method"], "time_s": r["runtime_s"],
+                         "avg_profit_per_robot": r["average_profit_per_robot"],
+                         "value_remaining": r["value_remaining"],
+                         "mission_s": r["fire_makespan_s"]})
+        for m in AUCTIONS:
+            seconds, _, score = auction_mission(inst, m, seed)
+            rows.append({**common, "method": m, "time_s": seconds,
+                         "avg_profit_per_robot": score.average_profit_per_robot,
+                         "value_remaining": score.value_remaining,
+                         "mission_s": score.makespan})
+    return pd.DataFrame(rows)
+
+
+def fire_markdown(rows: pd.DataFrame) -> list[str]:
+    """The fire part of the section: the mean mission score per case and method."""
+    lines = ["### The fire scenario: mission scores", "",
+             "The fire scenario of the same cases and seeds (docs/MMP.md: no cap, the fire time "
+             "model). The auctions allocate on the fire instance as a routing problem (its "
+             "travel lengths, `sum`), knowing nothing of sizes, healths or the fire; every "
+             "method's routes are scored by the same function "
+             "(`mrta_opt.blocks.imitation.mission.mission_metrics`): the average profit per "
+             "robot (m^2 saved minus metres travelled; the paper's Table 5 measure), the value "
+             "remaining and the mission time. Means over the seeds; time: the method's own "
+             "seconds.", "",
+             "| case | N_t x N_a | method | avg profit / robot | value remaining % | "
+             "mission time s | time s |",
+             "|---|---|---|---|---|---|---|"]
+    order = [*FIRE_METHODS, *AUCTIONS]
+    for case, part in rows.groupby("case", sort=True):
+        size = f"{int(part['n_tasks'].iloc[0])} x {int(part['n_robots'].iloc[0])}"
+        for m in order:
+            r = part[part["method"] == m]
+            if r.empty:
+                continue
+            lines.append(f"| {case} | {size} | {m} | {r['avg_profit_per_robot'].mean():.1f} | "
+                         f"{100 * r['value_remaining'].mean():.2f} | "
+                         f"{r['mission_s'].mean():.1f} | {r['time_s'].mean():.3f} |")
+    return [*lines, "", "All rows: `allocation_fire.csv`.", ""]

@@ -187,17 +187,18 @@ def run(config: RunConfig | None = None, out: str | Path | None = "results",
         from mrta_opt.experiments import allocation_section as section
         from mrta_opt.experiments.report import write_report
 
-        allocation = None
+        allocation = fire = None
         if section.wanted(cfg):
             try:  # the real layouts' rows, run here (the harness's places are cases or files)
                 layouts = section.layout_rows(cfg, out_dir / ".cache", code, progress, say)
             except KeyboardInterrupt:
                 raise RunInterrupted(kept, len(units)) from None
             allocation = pd.concat([section.case_rows(df), layouts], ignore_index=True)
+            fire = section.fire_rows(df, cfg)
         write_report(df, entries, out_dir, cfg, machine=machine(),
                      command=" ".join(["python -m mrta_opt.compare", *sys.argv[1:]]),
                      instances={p.name: p.instance for p in places if p.instance is not None},
-                     allocation=allocation)
+                     allocation=allocation, allocation_fire=fire)
     return df
 
 

@@ -7,6 +7,10 @@ Three kinds of numbers, kept apart:
   count of bid evaluations ``sum_t |C_t|`` with the number of sequential decision rounds;
 * **mission quality** (Table 5 analogue), scored from the routes in the fire time model by
   :func:`~.mission.mission_metrics`: average profit per robot, value remaining, mission makespan;
+  beside the MMP variants, the MRTA literature's auctions (``ssi``, ``psi``, ``cbba``,
+  ``hungarian``; issue 27), which allocate on the same instance as a routing problem (its
+  travel lengths under ``sum``, no cap, as the fire scenario has none) and whose routes are
+  scored by the same function (:func:`auction_mission`);
 * **imitation accuracy** on held-out expert demonstrations, teacher-forced: top-1 agreement,
   decision regret under the expert's noise-free utility, the cosine between ``w`` and ``theta*``
   (the scale of ``w`` is not identified), and in rollout the fraction of tasks given to the same
@@ -32,16 +36,20 @@ from numpy.typing import ArrayLike, NDArray
 from mrta_opt.blocks.imitation.dispatch import Plan, plan, plan_partitioned
 from mrta_opt.blocks.imitation.expert import THETA_STAR, Demonstration, demonstrate
 from mrta_opt.blocks.imitation.features import check_weights, score
-from mrta_opt.blocks.imitation.mission import mission_metrics
+from mrta_opt.blocks.imitation.mission import MissionMetrics, mission_metrics
 from mrta_opt.blocks.imitation.mmp import pack
 from mrta_opt.blocks.imitation.scenario import fire_case
 from mrta_opt.core.generate import PAPER_CASES
 from mrta_opt.core.instance import Instance
+from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
+from mrta_opt.experiments.allocation import AUCTIONS
 from mrta_opt.methods.mmp import cluster_owner
+from mrta_opt.methods.registry import solve
 
 __all__ = [
     "NEAREST_WEIGHTS",
+    "auction_mission",
     "cosine",
     "evaluate_cases",
     "owner_agreement",
@@ -116,6 +124,31 @@ def time_call(fn: Callable[[], Any], repeats: int = 3) -> tuple[float, Any]:
     return statistics.median(times), value
 
 
+def auction_mission(instance: Instance, method: str, seed: int,
+                    repeats: int = 0) -> tuple[float, Result, MissionMetrics]:
+    """An auction's routes on a fire instance (the routing problem behind it, as
+    :func:`mrta_opt.solve` runs any method, checked) and their mission score by
+    :func:`~.mission.mission_metrics`, the MMP methods' own scorer.
+
+    Returns
+    -------
+    seconds, result, metrics
+        The median wall time of ``repeats`` timed solves after a warm-up (:func:`time_call`;
+        with ``repeats=0`` the one solve's own ``runtime_s``), the result, the mission.
+    """
+    def run() -> Result:
+        return solve(instance, method, seed=seed)
+
+    if repeats > 0:
+        seconds, res = time_call(run, repeats)
+    else:
+        res = run()
+        seconds = res.runtime_s
+    if res.solution is None:
+        raise RuntimeError(f"{method} gave no routes on {instance.name}")
+    return seconds, res, mission_metrics(instance, res.solution)
+
+
 def _clustered(instance: Instance, w: NDArray[np.float64], seed: int) -> Plan:
     owner, _ = cluster_owner(instance, seed)
     return plan_partitioned(instance, w, owner)
@@ -129,11 +162,14 @@ def evaluate_cases(
     repeats: int = 3,
     check: Callable[[Instance, Solution], None] | None = None,
     progress: Callable[[str], None] | None = None,
+    auctions: Sequence[str] = AUCTIONS,
 ) -> pd.DataFrame:
     """One row per (case, seed, method): effort, mission quality and accuracy.
 
-    Methods: ``mmp`` and ``clustered-mmp`` with ``w``, and for reference the ``expert``
-    (``theta*`` through the same dispatcher, noise-free) and ``nearest`` (distance only).
+    Methods: ``mmp`` and ``clustered-mmp`` with ``w``, for reference the ``expert``
+    (``theta*`` through the same dispatcher, noise-free) and ``nearest`` (distance only), and
+    the ``auctions`` (:func:`auction_mission`: their own allocation of the routing instance,
+    scored like the others; no bids, rounds or teacher-forced numbers).
 
     Parameters
     ----------
@@ -149,6 +185,8 @@ def evaluate_cases(
         Called with every solution (the benchmark passes the independent feasibility check).
     progress
         Called with a short line per instance.
+    auctions
+        The MRTA allocation methods scored beside them (``()``: none).
 
     Returns
     -------
@@ -194,6 +232,21 @@ def evaluate_cases(
                     "tf_agreement": tf["agreement"] if method == "mmp" else np.nan,
                     "tf_regret": tf["regret"] if method == "mmp" else np.nan,
                 })
+            for method in auctions:
+                seconds, res, m = auction_mission(inst, method, seed, repeats)
+                assert res.solution is not None
+                if check is not None:
+                    check(inst, res.solution)
+                rows.append({
+                    "case": case, "n_tasks": inst.n_tasks, "n_robots": inst.n_robots,
+                    "seed": seed, "method": method, "plan_s": seconds, "dispatch_s": np.nan,
+                    "bids": np.nan, "rounds": np.nan,
+                    "avg_profit_per_robot": m.average_profit_per_robot,
+                    "value_remaining": m.value_remaining, "fire_makespan_s": m.makespan,
+                    "total_distance": m.travel,
+                    "owner_agreement": owner_agreement(inst, res.solution, demo.plan.solution()),
+                    "tf_agreement": np.nan, "tf_regret": np.nan,
+                })
             if progress is not None:
                 progress(f"case {case} seed {seed} done")
     return pd.DataFrame(rows)
@@ -228,18 +281,21 @@ def table4(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def table5(df: pd.DataFrame) -> pd.DataFrame:
-    """Mission quality and accuracy per case (columns), every method."""
+    """Mission quality and accuracy per case (columns), every method (the auctions' rows too,
+    when ``df`` has them)."""
     out: dict[str, dict[str, Any]] = {}
+    scored = ["mmp", "clustered-mmp", "expert", "nearest",
+              *[a for a in AUCTIONS if (df.method == a).any()]]
     for case, g in df.groupby("case"):
         col = f"case {case} ({g.n_tasks.iloc[0]}x{g.n_robots.iloc[0]})"
         rec: dict[str, Any] = {}
-        for method in ("mmp", "clustered-mmp", "expert", "nearest"):
+        for method in scored:
             m = g[g.method == method]
             rec[f"avg profit/robot {method}"] = _mean_sd(m.avg_profit_per_robot)
-        for method in ("mmp", "clustered-mmp", "expert", "nearest"):
+        for method in scored:
             m = g[g.method == method]
             rec[f"value remaining % {method}"] = _mean_sd(100 * m.value_remaining)
-        for method in ("mmp", "clustered-mmp", "nearest"):
+        for method in [x for x in scored if x != "expert"]:
             m = g[g.method == method]
             rec[f"owner agreement {method}"] = f"{m.owner_agreement.mean():.3f}"
         m = g[g.method == "mmp"]

@@ -470,12 +470,14 @@ def _allocation(rows: pd.DataFrame, out: Path, config: RunConfig, machine: str) 
 def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: Path,
                  config: RunConfig, *, machine: str, command: str,
                  instances: Mapping[str, Instance] | None = None,
-                 allocation: pd.DataFrame | None = None) -> None:
+                 allocation: pd.DataFrame | None = None,
+                 allocation_fire: pd.DataFrame | None = None) -> None:
     """Write ``runs.csv``, the tables (CSV, Markdown, LaTeX), the figures and ``report.md``.
 
     ``instances`` are the user's instances by row key, when the run was on files;
     ``allocation`` the rows of the section "MRTA allocation methods"
-    (:mod:`mrta_opt.experiments.allocation_section`), written to ``allocation.csv``."""
+    (:mod:`mrta_opt.experiments.allocation_section`), written to ``allocation.csv``, and
+    ``allocation_fire`` its mission scores on the fire scenario (``allocation_fire.csv``)."""
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "runs.csv", df.to_csv(index=False))
     tables: dict[str, pd.DataFrame] = {"gap": gap_table(df), "speedup": speedup_table(df)}
@@ -533,6 +535,11 @@ def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: 
     ]
     if allocation is not None and not allocation.empty:
         md += _allocation(allocation, out, config, machine)
+        if allocation_fire is not None and not allocation_fire.empty:
+            from mrta_opt.experiments.allocation_section import fire_markdown
+
+            atomic_write_text(out / "allocation_fire.csv", allocation_fire.to_csv(index=False))
+            md += fire_markdown(allocation_fire)
     for name in ("table2_clustered_ga", "table3_ga", "table4_mmp_time", "table5_mmp_profit"):
         if name in tables:
             md += [f"## Paper {name.split('_')[0].replace('table', 'Table ')}: paper beside "

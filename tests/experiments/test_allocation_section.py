@@ -66,3 +66,39 @@ def test_no_section_without_an_auction_or_on_the_users_files() -> None:
 
     assert wanted(RunConfig(cases=(1,), methods=("ssi", "nearest")))
     assert not wanted(RunConfig(cases=(1,), methods=("nearest",)))
+
+
+def test_the_fire_part_scores_each_auction_beside_mmp_by_the_same_function(
+        tmp_path: Path, monkeypatch) -> None:
+    """With mmp and clustered-mmp in the run, the section gains the fire scenario's mission
+    scores: their harness rows, and each auction's, solved on the same fire instance and scored
+    by the MMP methods' own scorer (through experiments.fire.auction_mission)."""
+    import mrta_opt.experiments.fire as fire
+    from mrta_opt import solve
+    from mrta_opt.blocks.imitation.mission import mission_metrics
+    from mrta_opt.blocks.imitation.scenario import fire_case
+
+    calls: list[str] = []
+
+    def recording(instance, solution, model=None):
+        calls.append(instance.name)
+        return mission_metrics(instance, solution, model)
+
+    monkeypatch.setattr(fire, "mission_metrics", recording)
+    cfg = RunConfig(cases=(1,), seeds=(0,), methods=("ssi", "mmp", "clustered-mmp"),
+                    allocation_layouts=())
+    df = run(cfg, out=tmp_path, progress=False)
+    text = (tmp_path / "report.md").read_text()
+    part = text.split("### The fire scenario: mission scores", 1)[1].split("\n## ", 1)[0]
+    for m in ("mmp", "clustered-mmp", *AUCTIONS):
+        assert f"| 1 | 20 x 4 | {m} |" in part, m
+    rows = pd.read_csv(tmp_path / "allocation_fire.csv")
+    inst = fire_case(1, 0)
+    assert calls.count(inst.name) == len(AUCTIONS)  # the warm-up's instance is another
+    for m in AUCTIONS:
+        got = rows[rows["method"] == m]["avg_profit_per_robot"].iloc[0]
+        solution = solve(inst, m, seed=0).solution
+        assert solution is not None
+        assert got == mission_metrics(inst, solution).average_profit_per_robot
+    harness = df[df["method"] == "mmp"]["average_profit_per_robot"].iloc[0]
+    assert rows[rows["method"] == "mmp"]["avg_profit_per_robot"].iloc[0] == harness
