@@ -4,8 +4,11 @@ complete graph and on a ring, under each objective, with and without the default
 
 Every method runs once on a small instance first, so that the compiled kernels are loaded
 (``cache=True``: a fresh checkout compiles them on that first run, once) and the times are the
-allocation's, as a team running it again would see. ``time s`` is the wall time of
-:func:`mrta_opt.solve` (the allocation and the independent check); ``cost`` the checked cost
+allocation's, as a team running it again would see. ``min s`` / ``max s`` are the wall time
+of :func:`mrta_opt.solve` (the allocation and the independent check) over the repeats, ``cpu
+s`` the least CPU time of this process over them (on a shared machine the wall time carries
+the other jobs' load, the CPU time much less; the load average is printed at the start and the
+end); ``cost`` the checked cost
 under the instance's objective. For CBBA the consensus rounds, the paper's bound
 ``min(N_t, L_t N_a) D`` and the messages are printed too.
 
@@ -34,11 +37,13 @@ METHODS = ("ssi", "psi", "cbba", "hungarian")
 
 def _row(label: str, inst: object, method: str, repeat: int, **options: object) -> float:
     times = []
+    cpu = []
     res = None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         res = solve(inst, method, **options)  # type: ignore[arg-type]
         times.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
     assert res is not None and res.checked
     extra = ""
     if method == "cbba":
@@ -47,8 +52,13 @@ def _row(label: str, inst: object, method: str, repeat: int, **options: object) 
                  f"messages {i['messages']:,}, converged {i['converged']}")
     best = min(times)
     print(f"| {label:<34} | {method + ' ' + str(options.get('graph', '')):<16} "
-          f"| {best:7.2f} | {max(times):7.2f} | {res.cost:10.1f} | {extra} |")
+          f"| {best:7.2f} | {max(times):7.2f} | {min(cpu):7.2f} | {res.cost:10.1f} | {extra} |")
     return best
+
+
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages (``uptime``'s)."""
+    return ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def main() -> None:
@@ -61,13 +71,14 @@ def main() -> None:
                     help="small instances on which CBBA's routes are compared with SSI's")
     a = ap.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python "
-          f"{platform.python_version()}; {a.tasks} tasks, {a.robots} robots, seed {a.seed}\n")
+          f"{platform.python_version()}; {a.tasks} tasks, {a.robots} robots, seed {a.seed}; "
+          f"load average {_load()}\n")
     warm = uniform(30, 4, 0)
     for m in METHODS:
         solve(warm, m)
     print("| instance                           | method           | min s   | max s   "
-          "| cost       | CBBA |")
-    print("|---|---|---|---|---|---|")
+          "| cpu s   | cost       | CBBA |")
+    print("|---|---|---|---|---|---|---|")
     worst = 0.0
     for objective in ("sum", "makespan", "sum+makespan"):
         for cap in ("default", None):
@@ -77,7 +88,8 @@ def main() -> None:
             for m in METHODS:
                 worst = max(worst, _row(label, inst, m, a.repeat))
             worst = max(worst, _row(label, inst, "cbba", a.repeat, graph="ring"))
-    print(f"\nslowest row (min over repeats): {worst:.2f} s; target 5 s")
+    print(f"\nslowest row (min over repeats): {worst:.2f} s; target 5 s; load average "
+          f"{_load()}")
 
     if a.agree:
         print("\nCBBA's routes against SSI's (same seed, complete graph), uniform instances "

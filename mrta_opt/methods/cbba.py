@@ -93,7 +93,7 @@ def run(instance: Instance, budget: Budget, options: CBBAOptions,
     task_rank = tie_ranks(rng, n_t)
     robot_rank = tie_ranks(rng, n_a)
     graph = communication_graph(options.graph, n_a, rng)
-    check_memory(instance, rows=7)
+    check_memory(instance, rows=10)  # bundle phase: 7 rows, and 3 for the second insertions
     out = cbba(RouteCosts.of(instance), cap, rule_for(instance.objective),
                instance.makespan_weight, graph, task_rank, robot_rank, stop=budget.expired)
     info = CBBAInfo(graph.name, graph.diameter, out.rounds, out.messages,

@@ -8,7 +8,9 @@ cleared to no winner, as the authors' reference code does). Then, while its bund
 limit ``L_t`` (the instance's cap), it adds the task of best marginal score: the marginal cost
 of inserting the task at the best place of its path (:mod:`.insertion`), under the objective's
 rule (:mod:`.bidding`), among the tasks its bid would win by its current knowledge ``z_i``,
-``y_i``; the task goes into the path at that place and its bid into ``y_i``.
+``y_i``; the task goes into the path at that place and its bid into ``y_i``. Each task's
+cheapest insertion is kept up to date with its second cheapest (:mod:`.ranked`), so that a
+long bundle seldom rescans a task.
 
 Marginal insertion costs are not *diminishing* (a task next to one just added gets cheaper),
 which the convergence theorem of CBBA requires. We use the published remedy, bid warping
@@ -28,14 +30,8 @@ from numpy.typing import NDArray
 
 from mrta_opt.blocks.auction.bidding import bid_value
 from mrta_opt.blocks.auction.consensus import beats
-from mrta_opt.blocks.auction.insertion import (
-    Legs,
-    insert_task,
-    insertion_delta,
-    refresh_row,
-    route_length,
-    update_row,
-)
+from mrta_opt.blocks.auction.insertion import Legs, insert_task, insertion_delta, route_length
+from mrta_opt.blocks.auction.ranked import refresh_two, update_two
 
 __all__ = ["bundle_phase"]
 
@@ -76,17 +72,20 @@ def bundle_phase(z: NDArray[np.int64], y: NDArray[np.float64], legs: Legs, close
                  bundle: NDArray[np.int64], nb: NDArray[np.int64], paths: NDArray[np.int64],
                  n_path: NDArray[np.int64], length: NDArray[np.float64],
                  value: NDArray[np.float64], pos: NDArray[np.int64],
-                 in_path: NDArray[np.bool_]) -> int:
+                 in_path: NDArray[np.bool_], second: NDArray[np.float64],
+                 pos2: NDArray[np.int64], has2: NDArray[np.bool_]) -> int:
     """Every robot releases what it was outbid on, then fills its bundle; returns how many
-    robots changed their bundle. ``value``/``pos`` hold each robot's insertion costs into its
-    path, kept current here."""
+    robots changed their bundle. ``value``/``pos`` hold each robot's cheapest insertions into
+    its path and ``second``/``pos2``/``has2`` the second cheapest (:mod:`.ranked`), kept
+    current here."""
     n_a, n_t = z.shape
     changed = 0
     for i in range(n_a):
         moved = _release(i, z, y, bundle, nb, paths, n_path, in_path)
         if moved:
             length[i] = route_length(i, paths[i], n_path[i], legs, closed)
-            refresh_row(i, paths[i], n_path[i], in_path[i], value[i], pos[i], legs, closed)
+            refresh_two(i, paths[i], n_path[i], in_path[i], value[i], pos[i], second[i],
+                        pos2[i], has2[i], legs, closed)
         while nb[i] < cap:
             last = y[i, bundle[i, nb[i] - 1]] if nb[i] > 0 else -np.inf
             best = np.inf
@@ -116,7 +115,8 @@ def bundle_phase(z: NDArray[np.int64], y: NDArray[np.float64], legs: Legs, close
             z[i, pick] = i
             y[i, pick] = offer
             moved = True
-            update_row(i, paths[i], n_path[i], p, in_path[i], value[i], pos[i], legs, closed)
+            update_two(i, paths[i], n_path[i], p, in_path[i], value[i], pos[i], second[i],
+                       pos2[i], has2[i], legs, closed)
         if moved:
             changed += 1
     return changed

@@ -32,6 +32,7 @@ from mrta_opt.blocks.auction.bundle import bundle_phase
 from mrta_opt.blocks.auction.consensus import consensus_round
 from mrta_opt.blocks.auction.graphs import CommunicationGraph
 from mrta_opt.blocks.auction.insertion import RouteCosts, complete_cheapest, refresh_row
+from mrta_opt.blocks.auction.ranked import refresh_two
 
 __all__ = ["CBBAOutcome", "cbba", "round_limit"]
 
@@ -100,14 +101,18 @@ def cbba(costs: RouteCosts, cap: int, rule: int, weight: float, graph: Communica
     value = np.empty((n_a, n_t))
     pos = np.zeros((n_a, n_t), dtype=np.int64)
     in_path = np.zeros((n_a, n_t), dtype=bool)
+    second = np.empty((n_a, n_t))
+    pos2 = np.zeros((n_a, n_t), dtype=np.int64)
+    has2 = np.zeros((n_a, n_t), dtype=bool)
     for i in range(n_a):
-        refresh_row(i, paths[i], 0, in_path[i], value[i], pos[i], legs, closed)
+        refresh_two(i, paths[i], 0, in_path[i], value[i], pos[i], second[i], pos2[i], has2[i],
+                    legs, closed)
     start, index = graph.neighbours()
     limit = round_limit(n_t, n_a, cap, graph.diameter) if max_rounds is None else max_rounds
 
     def build() -> None:
         bundle_phase(z, y, legs, closed, cap, rule, weight, task_rank, bundle, nb, paths,
-                     n_path, length, value, pos, in_path)
+                     n_path, length, value, pos, in_path, second, pos2, has2)
 
     build()
     rounds = 0
