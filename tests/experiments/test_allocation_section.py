@@ -102,3 +102,15 @@ def test_the_fire_part_scores_each_auction_beside_mmp_by_the_same_function(
         assert got == mission_metrics(inst, solution).average_profit_per_robot
     harness = df[df["method"] == "mmp"]["average_profit_per_robot"].iloc[0]
     assert rows[rows["method"] == "mmp"]["avg_profit_per_robot"].iloc[0] == harness
+
+
+def test_an_unknown_layout_is_one_line_naming_the_field_exit_2_nothing_written(
+        tmp_path: Path, capsys) -> None:
+    """``--allocation-layouts`` names TSP sets of benchmarks/data; another name is bad input."""
+    from mrta_opt.experiments.compare import main
+
+    out = tmp_path / "never"
+    assert main(["--allocation-layouts", "atlantis", "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "allocation_layouts:" in err and "atlantis" in err
+    assert not out.exists()
