@@ -110,6 +110,7 @@ def test_wheel_ships_the_rule_and_the_weights(installed: Path, tmp_path: Path) -
 
 
 @pytest.mark.slow  # about 40 s: the child compiles the GA afresh
+@pytest.mark.guard
 def test_wheel_solves_as_the_checkout_does(installed: Path, tmp_path: Path) -> None:
     """The solve that differed (4074.5 from a wheel, 4048.2 here) now gives the same routes."""
     got = _run_installed(installed, tmp_path, GA_SOLVE)

@@ -195,12 +195,12 @@ DATA = Path(__file__).parents[1] / "data"
 
 @pytest.mark.parametrize(("name", "metric", "optimum"), [
     ("burma14", "geo", 3323), ("gr17", "matrix", 2085), ("att48", "att", 10628),
-    pytest.param("kroA100", "euc_2d", 21282, marks=pytest.mark.slow),
+    pytest.param("kroA100", "euc_2d", 21282, marks=[pytest.mark.slow, pytest.mark.guard]),
 ])
 def test_published_tsplib_optimum_reproduced_by_milp(name: str, metric: str,
                                                      optimum: int) -> None:
     """One robot, closed route: TSPLIB's published optimal tour length, proven optimal."""
-    folder = DATA if name != "kroA100" else Path(__file__).parents[1] / "benchmarks" / "data"
+    folder = DATA if name != "kroA100" else Path(__file__).parents[2] / "benchmarks" / "data"
     inst = read_tsplib(folder / f"{name}.tsp", return_to_start=True)
     assert inst.metric == metric and inst.n_robots == 1
     res = solve(inst, "milp", time_limit=120)

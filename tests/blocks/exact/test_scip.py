@@ -74,8 +74,8 @@ def test_one_robot_closed_is_a_tsp_with_known_optimum(engine: str) -> None:
 # closed seeds 0 and 2 take 28 and 59 s (the other four 2-3 s between them): slow, the claim
 # stays in the default run on the four others
 @pytest.mark.parametrize(("seed", "closed"), [
-    (0, False), (1, False), (2, False), pytest.param(0, True, marks=pytest.mark.slow),
-    (1, True), pytest.param(2, True, marks=pytest.mark.slow)])
+    (0, False), (1, False), (2, False), pytest.param(0, True, marks=[pytest.mark.slow, pytest.mark.guard]),
+    (1, True), pytest.param(2, True, marks=[pytest.mark.slow, pytest.mark.guard])])
 def test_engines_agree_on_small_instances(seed: int, closed: bool) -> None:
     """Both engines prove the same optimum on 14-task, 3-robot instances, open and closed."""
     inst = uniform(14, 3, seed=seed, return_to_start=closed)
@@ -177,6 +177,7 @@ def test_solution_routes_pass_the_independent_check() -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.guard
 def test_table1_case3_seed1_is_proven_optimal() -> None:
     """Table 1 case 3 (100 tasks, 10 robots), seed 1, warm-started: proven optimal in 120 s."""
     from mrta_opt import paper_case
