@@ -72,10 +72,13 @@ def test_one_robot_closed_is_a_tsp_with_known_optimum(engine: str) -> None:
 
 
 # closed seeds 0 and 2 take 28 and 59 s (the other four 2-3 s between them): slow, the claim
-# stays in the default run on the four others
+# stays in the default run on the four others, and CI runs the two (guard)
+_SLOW_GUARD = [pytest.mark.slow, pytest.mark.guard]
+
+
 @pytest.mark.parametrize(("seed", "closed"), [
-    (0, False), (1, False), (2, False), pytest.param(0, True, marks=[pytest.mark.slow, pytest.mark.guard]),
-    (1, True), pytest.param(2, True, marks=[pytest.mark.slow, pytest.mark.guard])])
+    (0, False), (1, False), (2, False), pytest.param(0, True, marks=_SLOW_GUARD),
+    (1, True), pytest.param(2, True, marks=_SLOW_GUARD)])
 def test_engines_agree_on_small_instances(seed: int, closed: bool) -> None:
     """Both engines prove the same optimum on 14-task, 3-robot instances, open and closed."""
     inst = uniform(14, 3, seed=seed, return_to_start=closed)
