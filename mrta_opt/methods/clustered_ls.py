@@ -30,6 +30,13 @@ round budget, deterministic for a seed, like the min-sum search. Above
 :data:`mrta_opt.blocks.search.lengths.DENSE_MAX_NODES` nodes the min-max search is granular (legs
 computed when asked for, moves among each task's nearest tasks and starts), and only the
 cheapest of the starts is descended.
+
+Fleets (docs/METHODS.md, "Fleets in clustered-ls"): under ``objective: sum`` the search keeps
+the loads, skills and per-robot caps (:data:`HONOURS`;
+:mod:`mrta_opt.blocks.search.limits`). The start is computed without them and repaired
+(:func:`~mrta_opt.blocks.search.limits.repair_routes`), or replaced by ``nearest``'s fleet
+greedy when the repair strands a task; when that strands one too, the status is
+``no_solution``. Under the makespan objectives a fleet field is refused, naming it.
 """
 
 from __future__ import annotations
@@ -44,6 +51,7 @@ import numpy as np
 from mrta_opt.blocks.decomposition.decompose import DECOMPOSITIONS
 from mrta_opt.blocks.search.constructive import balanced_greedy
 from mrta_opt.blocks.search.lengths import lazy_legs
+from mrta_opt.blocks.search.limits import repair_routes
 from mrta_opt.blocks.search.localsearch import (
     LSParams,
     improve_routes,
@@ -51,7 +59,7 @@ from mrta_opt.blocks.search.localsearch import (
 from mrta_opt.blocks.search.minmax import improve_minmax, iterated_minmax
 from mrta_opt.blocks.search.regions import improve_in_regions
 from mrta_opt.core.budget import Budget
-from mrta_opt.core.errors import CheckFailedError
+from mrta_opt.core.errors import CheckFailedError, InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.options import Nested, Options, option, same_as
 from mrta_opt.core.result import Info, Result
@@ -62,11 +70,18 @@ from mrta_opt.methods.clustered_ga import EXECUTOR, ClusteredGAOptions
 from mrta_opt.methods.clustered_ga import SPEC as CLUSTERED_GA
 from mrta_opt.methods.spec import ALL_OBJECTIVES, MethodSpec
 
-__all__ = ["ANYTIME_START_SHARE", "REGION_TASKS", "SPEC", "START_METHODS", "START_SHARE",
-           "ClusteredLSInfo", "ClusteredLSMinmaxInfo", "ClusteredLSOptions", "n_regions"]
+__all__ = ["ANYTIME_START_SHARE", "HONOURS", "REGION_TASKS", "SPEC", "START_METHODS",
+           "START_SHARE", "ClusteredLSInfo", "ClusteredLSMinmaxInfo", "ClusteredLSNoStartInfo",
+           "ClusteredLSOptions", "n_regions"]
 
 #: Where the improvement can start: the paper's method (the default) or the greedy heuristic.
 START_METHODS: tuple[str, ...] = ("clustered-ga", "nearest")
+
+
+#: The fleet fields the min-sum search keeps (the spec's ``honours``): each move and
+#: reinsertion checked against each robot's cap, loads and skills
+#: (:mod:`mrta_opt.blocks.search.limits`); refused under the makespan objectives.
+HONOURS = ("demand", "capacity", "skills", "max_tasks")
 
 
 #: Tasks per region when ``regions`` is not given: one region (one search) below twice this
@@ -167,6 +182,11 @@ class ClusteredLSInfo(Info):
         ``[rounds, best cost]`` pairs (``Result.history`` is the start method's own).
     improvement
         ``(start cost - final cost) / start cost``.
+    start_repair
+        On a fleet instance: ``"kept"`` (the start kept every cap, load and skill),
+        ``"repaired"`` (:func:`~mrta_opt.blocks.search.limits.repair_routes` made it keep them)
+        or ``"nearest"`` (the repair failed; ``nearest``'s routes, which keep them, were
+        improved instead); ``None`` without fleet fields.
     """
 
     start: str
@@ -184,6 +204,24 @@ class ClusteredLSInfo(Info):
     regions: int | None = None
     region_sizes: list[int] | None = None
     region_rounds: list[int] | None = None
+    start_repair: str | None = None
+
+
+@dataclass(frozen=True)
+class ClusteredLSNoStartInfo(Info):
+    """The facts of ``clustered-ls`` when it found no route set that keeps the fleet's limits
+    (status ``no_solution``).
+
+    Attributes
+    ----------
+    start
+        The start method.
+    note
+        What failed.
+    """
+
+    start: str
+    note: str
 
 
 @dataclass(frozen=True)
@@ -220,10 +258,14 @@ class ClusteredLSMinmaxInfo(Info):
 
 
 def _start(instance: Instance, start: str, budget: Budget,
-           ga_options: ClusteredGAOptions | None) -> Result:
-    """The start method's checked result within ``budget`` (the start's share)."""
+           ga_options: ClusteredGAOptions | None, *, plain: bool = True) -> Result:
+    """The start method's checked result within ``budget`` (the start's share); with
+    ``plain``, on the instance without its fleet fields (clustered-ga knows none of them: the
+    repair of :func:`_fleet_start` makes its routes keep the fleet's limits)."""
     from mrta_opt.methods.registry import check_result
 
+    if plain and instance.fields_used:
+        instance = instance.with_(task_fields=None, robot_fields=None)
     if start == "clustered-ga":
         res = CLUSTERED_GA.run(instance, budget, ga_options or ClusteredGAOptions(), None)
     else:
@@ -251,6 +293,11 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
     ``local_search``.
     """
     if instance.objective != "sum":
+        if instance.fields_used:
+            first = instance.fields_used[0]
+            raise InputError(first, f"is given, but clustered-ls honours it only under "
+                                    f"objective 'sum' (the min-max search keeps no fleet "
+                                    f"field), not {instance.objective!r}")
         return _run_minmax(instance, budget, opts, warm_start)
     return _run_sum(instance, budget, opts, warm_start)
 
@@ -338,13 +385,24 @@ def _run_sum(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
 
     # the start gets a share of a time limit at most, so the repair always has time left
     anytime = params.ils_iterations is None and budget.time_limit is not None
-    base = _start(instance, start,
-                  budget.share(ANYTIME_START_SHARE if anytime else START_SHARE),
-                  _ga_options(opts))
-    t_start = time.perf_counter() - t0
+    start_budget = budget.share(ANYTIME_START_SHARE if anytime else START_SHARE)
+    base = _start(instance, start, start_budget, _ga_options(opts))
     assert base.solution is not None and base.cost is not None
-    routes = base.solution.routes
+    routes: list[list[int]] | tuple[tuple[int, ...], ...] = base.solution.routes
     start_cost = base.cost
+    repair = None
+    if instance.fields_used:
+        found = _fleet_start(instance, routes, start_budget)
+        if found is None:
+            return Result("clustered-ls", Status.NO_SOLUTION, runtime_s=time.perf_counter() - t0,
+                          seed=seed, info=ClusteredLSNoStartInfo(
+                              start=start, note="the start's repair and nearest's greedy both "
+                                                "stranded a task: no route set that keeps the "
+                                                "caps, loads and skills was found"))
+        routes, repair = found
+        start_cost = evaluate(instance, routes).cost
+        base = replace(base, cost=start_cost)
+    t_start = time.perf_counter() - t0
     warm_cost, started_from = None, start
     if warm_start is not None:
         ev = evaluate(instance, warm_start)
@@ -388,7 +446,8 @@ def _run_sum(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
         iterations=int(stats["iterations"]), anytime=bool(stats["anytime"]),
         legs=str(stats["legs"]),
         ls_history=[[int(k), float(c)] for k, c in stats["trace"]],
-        improvement=(start_cost - final) / start_cost if start_cost > 0 else 0.0)
+        improvement=(start_cost - final) / start_cost if start_cost > 0 else 0.0,
+        start_repair=repair)
     stage_times = {f"{start}/{k}": v for k, v in base.stage_times.items()}
     stage_times[start] = t_start
     stage_times["local_search"] = t_ls
@@ -397,11 +456,30 @@ def _run_sum(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
                   stop_reason="time_limit" if info.anytime else None)
 
 
+def _fleet_start(instance: Instance, routes: list[list[int]] | tuple[tuple[int, ...], ...],
+                 budget: Budget) -> tuple[list[list[int]], str] | None:
+    """The start's routes made to keep the fleet's caps, loads and skills, and how
+    (:attr:`ClusteredLSInfo.start_repair`); ``nearest``'s routes when the repair strands a task;
+    ``None`` when that strands one too."""
+    fixed = repair_routes(instance, routes)
+    if fixed is not None:
+        ev = evaluate(instance, fixed)
+        if not ev.feasible:
+            raise CheckFailedError(f"clustered-ls: the start's repair broke the routes: "
+                                   f"{ev.reason}")
+        kept = [list(r) for r in routes] == fixed
+        return fixed, "kept" if kept else "repaired"
+    near = _start(instance, "nearest", budget, None, plain=False)
+    if near.solution is None:
+        return None
+    return [list(r) for r in near.solution.routes], "nearest"
+
+
 # no default time limit: a round budget ends the search, so a seed fixes the routes (a time
 # limit without ils_iterations makes the search anytime)
 SPEC: MethodSpec = MethodSpec(
     "clustered-ls", _run, options=ClusteredLSOptions, takes_warm_start=True,
     default_time_limit=None, reproducible=True, objectives=ALL_OBJECTIVES,
-    preload=("sklearn.cluster",),
+    preload=("sklearn.cluster",), honours=HONOURS,
     summary="clustered-ga, then local search and ruin-and-recreate over all routes together; "
             "under a makespan objective, moves priced on the longest route")

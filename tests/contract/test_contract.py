@@ -103,9 +103,10 @@ def test_each_objective_is_optimised_with_its_cost_or_refused_naming_objective(m
 def test_each_fleet_field_is_honoured_or_refused_naming_it(method: str) -> None:
     """On instances with loads, windows, skills, per-robot caps, speeds and shifts, end points:
     a checked feasible result when the spec honours every field used, else an InputError
-    naming one it does not (issue 25). nearest honours them all."""
+    naming one it does not (issue 25). nearest honours them all, ortools and clustered-ls the
+    loads, skills and per-robot caps."""
     outcome = check_method(method, clauses=["fleet"], time_limit=0.3)
-    if method == "nearest":
+    if method in ("nearest", "ortools", "clustered-ls"):
         assert outcome["fleet"] == PASSED
     if outcome["fleet"] != PASSED:
         assert get_spec(method).honours == (), outcome

@@ -37,6 +37,13 @@ from mrta_opt.blocks.search.legs import (
     search_costs,
     state_cost,
 )
+from mrta_opt.blocks.search.limits import (
+    insert_delta,
+    reload_route,
+    reload_routes,
+    search_limits,
+    takes,
+)
 from mrta_opt.blocks.search.moves import EPS, MOVES, descend, index_routes, store_route
 from mrta_opt.blocks.search.neighbours import neighbour_lists, reverse_lists
 from mrta_opt.core import interrupt
@@ -149,22 +156,6 @@ _PRUNE = {"euclidean": 1, "manhattan": 2}
 
 
 @numba.njit(cache=True)
-def _insert_delta(d, rt, rl, r, t, n_t, n_a, best):
-    """The cheapest place for task ``t`` in route ``r``: (delta, position), the first of the
-    cheapest; (``best``, -1) when none is below ``best``."""
-    bi = -1
-    prev = n_t + r
-    for i in range(rl[r] + 1):
-        nxt = rt[r, i] if i < rl[r] else n_t + n_a + r
-        delta = leg(d, prev, t) + leg(d, t, nxt) - leg(d, prev, nxt)
-        if delta < best:
-            best = delta
-            bi = i
-        prev = nxt
-    return best, bi
-
-
-@numba.njit(cache=True)
 def _route_bounds(d, rt, rl, r, n_t, n_a, pts, box, arc):
     # route r's bounding box (its start and tasks) and its longest leg, for _insertion_floor
     s = n_t + r
@@ -199,8 +190,12 @@ def _insertion_floor(box, arc, r, x, y, prune, scale):
 
 
 @numba.njit(cache=True)
-def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, lastmod, clock,
-                   removed, b1, merge, pts, prune, scale):
+def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, rng, q,
+                   lastmod, clock, removed, b1, merge, pts, prune, scale):
+    """One ruin (task ``c`` drawn and its ``q - 1`` nearest) and recreate, each task at its
+    cheapest place on a route that can take it; ``False`` when one found none (a round on a
+    fleet instance whose limits bind; the caller restores the routes)."""
+    loads = lim.shape[1] > 0
     c = rng.integers(0, n_t)
     removed[0] = c
     for k in range(q - 1):
@@ -221,6 +216,7 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
                 n += 1
         if hit:
             store_route(r, b1, n, rt, rl, route_of, pos_of)
+            reload_route(pre, dem, rt, rl, r)
             lastmod[r] = clock[0]
     # on straight-line (and manhattan) costs a route whose box is too far for any insertion
     # to beat the best so far is skipped: the same choice as the full scan, far fewer legs
@@ -249,8 +245,8 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
                 nb = near[t, j]
                 if not gone[nb]:
                     r0 = route_of[nb]
-                    if rl[r0] < cap:
-                        bound, _ = _insert_delta(d, rt, rl, r0, t, n_t, n_a, np.inf)
+                    if takes(pre, dem, lim, rl, cap, r0, t):
+                        bound, _ = insert_delta(d, rt, rl, r0, t, n_t, n_a, np.inf)
                     break
         for rr in range(2 * n_a):
             r = rr % n_a
@@ -259,15 +255,19 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
             # a merging round first tries only robots that still have tasks
             if rl[r] >= cap or (merge and rr < n_a and rl[r] == 0):
                 continue
+            if loads and not takes(pre, dem, lim, rl, cap, r, t):
+                continue
             if prune:
                 floor = _insertion_floor(box, arc, r, pts[t, 0], pts[t, 1], prune, scale)
                 if floor > bound or floor >= best:
                     continue
-            cost, i = _insert_delta(d, rt, rl, r, t, n_t, n_a, best)
+            cost, i = insert_delta(d, rt, rl, r, t, n_t, n_a, best)
             if i >= 0:
                 best = cost
                 br = r
                 bi = i
+        if br < 0:
+            return False
         n = 0
         for i in range(bi):
             b1[n] = rt[br, i]
@@ -278,6 +278,7 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
             b1[n] = rt[br, i]
             n += 1
         store_route(br, b1, n, rt, rl, route_of, pos_of)
+        reload_route(pre, dem, rt, rl, br)
         lastmod[br] = clock[0]
         gone[t] = False
         if prune:
@@ -288,6 +289,7 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, las
             prev = route_node(rt, rl, br, bi - 1, n_t, n_a)
             nxt = route_node(rt, rl, br, bi + 1, n_t, n_a)
             arc[br] = max(arc[br], leg(d, prev, t), leg(d, t, nxt))
+    return True
 
 
 @numba.njit(cache=True)
@@ -302,8 +304,9 @@ def _skip_state(neigh, n_t, n_a):
 
 
 @numba.njit(cache=True)
-def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, ruin_min,
-            ruin_max, threshold, merge_share, state, best_rt, best_rl, pts, prune, scale, skip):
+def _search(d, neigh, near, rt, rl, cap, dem, lim, n_t, n_a, flags, max_seg, rng, n_iter,
+            ruin_min, ruin_max, threshold, merge_share, state, best_rt, best_rl, pts, prune,
+            scale, skip):
     """Run ``n_iter`` rounds of ruin-recreate + descent from ``rt``, continuing ``state``.
 
     ``state`` = [rounds done, total rounds, best cost, current cost, descended]. ``rt``/``rl``
@@ -311,10 +314,14 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
     ``skip`` (:func:`_skip_state`) carries the descents' timestamps across calls: a call
     starts from a local optimum, so without them its first descent would try every pair
     again and find nothing: the same routes, in less time (benchmarks/runs/bench_pyvrp/README.md).
+    ``dem``, ``lim``: the loads (:class:`~mrta_opt.blocks.search.limits.Limits`); a round whose
+    recreate finds no place for a task is undone, as a rejected one.
     """
     route_of = np.zeros(n_t, dtype=np.int64)
     pos_of = np.zeros(n_t, dtype=np.int64)
     index_routes(rt, rl, route_of, pos_of)
+    pre = np.zeros((n_a, rt.shape[1] + 1, dem.shape[1]))
+    reload_routes(pre, dem, rt, rl)
     width = rt.shape[1] + 2 * max_seg + 2
     b1 = np.empty(width, dtype=np.int64)
     b2 = np.empty(width, dtype=np.int64)
@@ -328,8 +335,8 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
     total = max(state[1], 1.0)
     if state[4] == 0.0:
         state[4] = 1.0
-        descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, order,
-                 lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked)
+        descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, flags, max_seg,
+                order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked)
         cur = state_cost(d, rt, rl, n_t, n_a)
         if cur < state[2]:
             state[2] = cur
@@ -344,16 +351,19 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
         keep_rl[:] = rl
         q = rng.integers(lo, hi + 1)
         merge = merge_share > 0.0 and rng.random() < merge_share
-        _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, n_t, n_a, rng, q, lastmod,
-                       clock, removed, b1, merge, pts, prune, scale)
-        for k in range(n_t - 1, 0, -1):
-            j = rng.integers(0, k + 1)
-            tmp = order[k]
-            order[k] = order[j]
-            order[j] = tmp
-        descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, order,
-                 lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked)
-        new = state_cost(d, rt, rl, n_t, n_a)
+        if _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, rng,
+                          q, lastmod, clock, removed, b1, merge, pts, prune, scale):
+            for k in range(n_t - 1, 0, -1):
+                j = rng.integers(0, k + 1)
+                tmp = order[k]
+                order[k] = order[j]
+                order[j] = tmp
+            descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, flags,
+                    max_seg, order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty,
+                    marked)
+            new = state_cost(d, rt, rl, n_t, n_a)
+        else:
+            new = np.inf  # a task found no place: the round is undone below
         # falls linearly to 0 over the total; max(): an anytime run may outlast its estimate
         bar = threshold * cur * max(0.0, 1.0 - (done + it) / total)
         if new < state[2] - EPS:
@@ -376,6 +386,7 @@ def _search(d, neigh, near, rt, rl, cap, n_t, n_a, flags, max_seg, rng, n_iter, 
             rt[:, :] = keep_rt
             rl[:] = keep_rl
             index_routes(rt, rl, route_of, pos_of)
+            reload_routes(pre, dem, rt, rl)
     state[0] = done + n_iter
     state[3] = cur
 
@@ -409,7 +420,11 @@ def improve_routes(
     instance
         The problem.
     routes
-        A starting route set, one list per robot, each within ``instance.cap``.
+        A starting route set, one list per robot, each within ``instance.cap`` and, on a
+        fleet instance, keeping every limit of
+        :func:`~mrta_opt.blocks.search.limits.search_limits` (each robot's own cap, its loads
+        and skills; :func:`~mrta_opt.blocks.search.limits.repair_routes` makes such a start);
+        every move and reinsertion keeps them.
     rng
         The random stream for the perturbations and the sweep orders.
     params
@@ -440,6 +455,11 @@ def improve_routes(
     p = params if params is not None else LSParams()
     n_t, n_a, cap = instance.n_tasks, instance.n_robots, instance.cap
     st = RouteState.from_routes(routes, cap)
+    limits = search_limits(instance)
+    broken = limits.broken(st.rt, st.rl)
+    if broken is not None:
+        raise InputError("routes", f"route {broken} breaks its robot's limits (its cap, loads "
+                                   "or skills); repair_routes makes a start that keeps them")
     d, unit = search_costs(instance, legs)
     kind = "dense" if isinstance(d, np.ndarray) else "lazy"
     anytime = p.ils_iterations is None and deadline is not None
@@ -468,9 +488,9 @@ def improve_routes(
     scale = np.float64(1.0 / unit)
     # the first call does the descent and no rounds, to record its cost
     with interrupt.restore_ctrl_c():
-        _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng, 0,
-                p.ruin_min, p.ruin_max, threshold, p.merge_share, state, best_rt,
-                best_rl, pts, prune, scale, skip)
+        _search(d, neigh, near, st.rt, st.rl, cap, limits.demand, limits.limit, n_t,
+                n_a, flags, p.max_segment, rng, 0, p.ruin_min, p.ruin_max, threshold,
+                p.merge_share, state, best_rt, best_rl, pts, prune, scale, skip)
     descent = float(state[3])
     done = 0
     trace: list[tuple[int, float]] = [(0, float(state[2]))]
@@ -491,9 +511,9 @@ def improve_routes(
         else:
             step = min(chunk, rounds - done)
         with interrupt.restore_ctrl_c():
-            _search(d, neigh, near, st.rt, st.rl, cap, n_t, n_a, flags, p.max_segment, rng,
-                    step, p.ruin_min, p.ruin_max, threshold, p.merge_share, state,
-                    best_rt, best_rl, pts, prune, scale, skip)
+            _search(d, neigh, near, st.rt, st.rl, cap, limits.demand, limits.limit,
+                    n_t, n_a, flags, p.max_segment, rng, step, p.ruin_min, p.ruin_max,
+                    threshold, p.merge_share, state, best_rt, best_rl, pts, prune, scale, skip)
         done += step
         trace.append((done, float(state[2])))
     best = RouteState(best_rt, best_rl)

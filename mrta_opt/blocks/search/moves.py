@@ -4,8 +4,10 @@ Moves are tried only between a task ``u`` and the ``k`` nodes nearest to it (tas
 starts so that empty routes can be entered:
 :func:`~mrta_opt.blocks.search.neighbours.neighbour_lists`), which keeps a sweep near-linear in
 ``N_t``; HGS-style timestamps skip a pair whose two routes have not changed since it was last
-tried, and a task with no such pair is passed over at one look (its dirty flag). The cap ``L_t``
-is checked before any move is scored. Legs are read by :func:`~mrta_opt.blocks.search.legs.leg`
+tried, and a task with no such pair is passed over at one look (its dirty flag). The cap
+``L_t`` and, on a fleet instance, each robot's own cap, loads and skills
+(:mod:`~mrta_opt.blocks.search.limits`, ``O(dimensions)`` per move) are checked before any move
+is scored. Legs are read by :func:`~mrta_opt.blocks.search.legs.leg`
 (a node matrix, or computed from coordinates).
 
 Moves (each can be switched off, for the ablation in ``benchmarks/ablate_improve.py``):
@@ -32,6 +34,7 @@ from __future__ import annotations
 import numba
 
 from mrta_opt.blocks.search.legs import leg, route_node
+from mrta_opt.blocks.search.limits import fits, reload_route
 
 __all__ = ["EPS", "MOVES", "descend", "index_routes", "store_route"]
 
@@ -178,9 +181,18 @@ def _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1):
     store_route(r, b1, n, rt, rl, route_of, pos_of)
 
 
-@numba.njit(cache=True)
-def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, b1, b2):
-    """Apply the first improving move between task ``u`` and node ``v``; return its gain."""
+# inlined into descend, its one caller: as a call, its array arguments (the limits' too)
+# cost a third of the search's time (benchmarks/bench_fleet_speed.py)
+@numba.njit(cache=True, inline="always")
+def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags, max_seg, b1,
+              b2):
+    """Apply the first improving move between task ``u`` and node ``v``; return its gain.
+
+    ``cap`` is the shared task cap, ``pre`` and ``lim`` the routes' prefix loads and the
+    robots' limits (:mod:`~mrta_opt.blocks.search.limits`: own caps, loads, skills; no
+    dimension without fleet fields).
+    """
+    loads = lim.shape[1] > 0
     ru = route_of[u]
     iu = pos_of[u]
     if v < n_t:
@@ -212,6 +224,8 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                 if on == 0:
                     continue
                 if rl[rv] - lb + la > cap or rl[ru] - la + lb > cap:
+                    continue
+                if loads and not fits(pre, lim, rl, ru, iu, iu + la, rv, iv + 1, iv + 1 + lb):
                     continue
                 nb = route_node(rt, rl, rv, iv + 1 + lb, n_t, n_a)
                 if lb == 0:
@@ -258,6 +272,8 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                     continue
                 if cu + 1 + len_tv > cap or cv + 1 + len_tu > cap:
                     continue
+                if loads and not fits(pre, lim, rl, ru, cu + 1, rl[ru], rv, cv + 1, rl[rv]):
+                    continue
                 hu = route_node(rt, rl, ru, cu, n_t, n_a)
                 hv = route_node(rt, rl, rv, cv, n_t, n_a)
                 eu = n_t + n_a + ru
@@ -285,7 +301,8 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
         if flags[7] and iv >= 0:
             # ru = ru[:iu+1] + reversed(rv[:iv+1]); rv = reversed(ru[iu+1:]) + rv[iv+1:]
             len_tu = rl[ru] - iu - 1
-            if iu + iv + 2 <= cap and len_tu + rl[rv] - iv - 1 <= cap:
+            if (iu + iv + 2 <= cap and len_tu + rl[rv] - iv - 1 <= cap
+                    and (not loads or fits(pre, lim, rl, ru, iu + 1, rl[ru], rv, 0, iv + 1))):
                 eu = n_t + n_a + ru
                 sv0 = n_t + rv
                 fv = rt[rv, 0]
@@ -367,16 +384,19 @@ def _mark_route(r, rt, rl, n_t, rev_ptr, rev_idx, dirty):
 
 
 @numba.njit(cache=True)
-def descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, order,
-             lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked):
+def descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, flags, max_seg,
+            order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked):
     """First-improvement descent to a local optimum; returns the total gain and move count.
 
     A pair is tried when one of its two routes changed since its task was last visited
     (``lastmod`` against ``lasttest``). ``dirty`` marks the tasks with such a pair, so a sweep
     passes over the others at the cost of one look each: the routes changed since the last
     descent (``lastmod`` after ``marked``) are marked first, then every route a move changes.
-    The same pairs are tried in the same order as by looking at every pair.
+    The same pairs are tried in the same order as by looking at every pair. ``pre``, ``dem``
+    and ``lim``: the loads of :mod:`~mrta_opt.blocks.search.limits`, the prefix loads kept up
+    to date after every move.
     """
+    loads = lim.shape[1] > 0
     for r in range(n_a):
         if lastmod[r] > marked[0]:
             _mark_route(r, rt, rl, n_t, rev_ptr, rev_idx, dirty)
@@ -398,9 +418,13 @@ def descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, o
                 rv = route_of[v] if v < n_t else v - n_t
                 if lastmod[ru] < since and lastmod[rv] < since:
                     continue
-                g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags,
-                              max_seg, b1, b2)
+                g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a,
+                              flags, max_seg, b1, b2)
                 if g > 0.0:
+                    if loads:
+                        reload_route(pre, dem, rt, rl, ru)
+                        if rv != ru:
+                            reload_route(pre, dem, rt, rl, rv)
                     gain += g
                     n_moves += 1
                     clock[0] += 1

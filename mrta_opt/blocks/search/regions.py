@@ -87,10 +87,15 @@ def _workers(n_jobs: int, executor: Any) -> int:
 
 def _sub_instance(instance: Instance, robots: NDArray[np.int64],
                   tasks: NDArray[np.int64]) -> Instance:
-    """The instance restricted to some robots and tasks, with the same travel costs."""
+    """The instance restricted to some robots and tasks, with the same travel costs and the
+    same fleet fields (those of its robots and tasks)."""
     cap = instance.max_tasks_per_robot
     common: dict[str, Any] = {"max_tasks_per_robot": cap,
                               "return_to_start": instance.return_to_start}
+    if instance.fields_used:
+        tf, rf = instance.task_fields.to_dict(), instance.robot_fields.to_dict()
+        common["task_fields"] = {k: [v[i] for i in tasks] for k, v in tf.items()} or None
+        common["robot_fields"] = {k: [v[i] for i in robots] for k, v in rf.items()} or None
     if isinstance(instance.travel_costs, np.ndarray):
         return Instance(len(robots), len(tasks),
                         travel_costs=instance.node_costs(robots, tasks), **common)
