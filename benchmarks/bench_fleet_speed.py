@@ -9,8 +9,14 @@ budget (no clock decides the routes), timed by the result's ``runtime_s`` and it
 ``local_search`` stage. Prints the median seconds of each, their ratio new / old (issue 25 asks
 for at most 1.05), and whether both found the same cost (they should: the same routes).
 
+With ``--fleet-rounds N`` it measures instead the anytime search's rounds per second on
+``N`` tasks and ``N / 20`` robots (closed routes), plain and with loads (90% of the capacity
+used), a skill half the robots lack and every third robot's own cap (issue 25 asks for the
+fleet's rate within 2x of the plain one), each twice in turns, ``--seconds`` each.
+
 Run: ``python benchmarks/bench_fleet_speed.py [--base main | --old DIR] [--cases 1,2,3,4,5]
-[--seeds 0] [--repeats 3] [--method clustered-ls]``.
+[--seeds 0] [--repeats 3] [--method clustered-ls]`` or
+``python benchmarks/bench_fleet_speed.py --fleet-rounds 1000 [--seconds 10]``.
 """
 
 from __future__ import annotations
@@ -67,6 +73,39 @@ class _Worker:
         self.proc.wait()
 
 
+def _fleet_rounds(n_t: int, seconds: float) -> None:
+    """Rounds per second of the anytime search, plain and with fleet fields."""
+    import numpy as np
+
+    from mrta_opt import solve, uniform
+
+    n_a = max(2, n_t // 20)
+    base = uniform(n_t, n_a, 0, max_tasks_per_robot=None, return_to_start=True)
+    rng = np.random.default_rng(0)
+    demand = rng.integers(1, 10, size=n_t)
+    capacity = float(np.ceil(demand.sum() / (0.9 * n_a)))
+    fleet = base.with_(
+        task_fields={"demand": demand.tolist(),
+                     "skills": [["a"] if t % 5 == 0 else [] for t in range(n_t)]},
+        robot_fields={"capacity": [capacity] * n_a,
+                      "skills": [["a"] if r % 2 else [] for r in range(n_a)],
+                      "max_tasks": [2 * n_t // n_a if r % 3 == 0 else None
+                                    for r in range(n_a)]})
+    solve(base, "clustered-ls", seed=0, ils_iterations=5)  # warm-up
+    solve(fleet, "clustered-ls", seed=0, ils_iterations=5)
+    print(f"clustered-ls, {n_t} tasks, {n_a} robots, time_limit {seconds:g} s")
+    print(f"{'model':>6} {'cost':>10} {'rounds':>7} {'search s':>8} {'rounds/s':>8} {'start':>9}")
+    rate: dict[str, list[float]] = {"plain": [], "fleet": []}
+    for name, inst in (("plain", base), ("fleet", fleet)) * 2:
+        res = solve(inst, "clustered-ls", seed=0, time_limit=seconds)
+        ls = res.stage_times["local_search"]
+        rate[name].append(res.info["iterations"] / ls)
+        print(f"{name:>6} {res.cost:>10.1f} {res.info['iterations']:>7} {ls:>8.2f} "
+              f"{rate[name][-1]:>8.0f} {res.info['start_repair']!s:>9}")
+    ratio = statistics.mean(rate["fleet"]) / statistics.mean(rate["plain"])
+    print(f"fleet / plain rounds per second: {ratio:.2f}")
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
@@ -76,9 +115,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", default="0")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--method", default="clustered-ls")
+    ap.add_argument("--fleet-rounds", type=int, default=0, metavar="N",
+                    help="measure rounds per second on N tasks, plain and with a fleet")
+    ap.add_argument("--seconds", type=float, default=10.0)
     args = ap.parse_args(argv)
     if args.worker:
         _worker()
+        return
+    if args.fleet_rounds:
+        _fleet_rounds(args.fleet_rounds, args.seconds)
         return
     cases = [int(c) for c in args.cases.split(",")]
     seeds = [int(s) for s in args.seeds.split(",")]
