@@ -5,9 +5,10 @@ Two worker processes, one importing the code before (``--old``: a directory hold
 directory) and one this checkout's, each warm (kernels compiled or loaded) before any timing.
 They take turns: for each repeat and each Table 1 case, the old code solves, then the new, so
 both see the same load on a shared machine. Each solve is clustered-ls under its default round
-budget (no clock decides the routes), timed by the result's ``runtime_s`` and its
-``local_search`` stage. Prints the median seconds of each, their ratio new / old (issue 25 asks
-for at most 1.05), and whether both found the same cost (they should: the same routes).
+budget (no clock decides the routes), timed by the result's ``runtime_s``, its
+``local_search`` stage and the process's CPU seconds (steadier than the wall clock on a loaded
+machine). Prints the median of each, their ratio new / old (issue 25 asks for at most 1.05),
+and whether both found the same cost (they should: the same routes).
 
 With ``--fleet-rounds N`` it measures instead the anytime search's rounds per second on
 ``N`` tasks and ``N / 20`` robots (closed routes), plain and with loads (90% of the capacity
@@ -36,14 +37,19 @@ HERE = Path(__file__).resolve().parents[1]
 
 def _worker() -> None:
     """Read ``[method, case, seed]`` lines, answer each with a JSON line of its times."""
+    import time
+
     from mrta_opt import paper_case, solve
 
     solve(paper_case(1, 0), "clustered-ls", seed=0, ils_iterations=5)  # warm-up
     print(json.dumps({"ready": True}), flush=True)
     for line in sys.stdin:
         method, case, seed = json.loads(line)
-        res = solve(paper_case(case, seed), method, seed=seed)
-        print(json.dumps({"runtime": res.runtime_s, "cost": res.cost,
+        inst = paper_case(case, seed)
+        cpu = time.process_time()
+        res = solve(inst, method, seed=seed)
+        cpu = time.process_time() - cpu
+        print(json.dumps({"runtime": res.runtime_s, "cost": res.cost, "cpu": cpu,
                           "ls": res.stage_times.get("local_search", float("nan"))}), flush=True)
 
 
@@ -150,19 +156,26 @@ def main(argv: list[str] | None = None) -> None:
             new.close()
     print(f"{args.method}, median of {args.repeats} (seconds; ratio new / old)")
     print(f"{'case':>4} {'seed':>4} {'old s':>8} {'new s':>8} {'ratio':>6} {'old ls':>8} "
-          f"{'new ls':>8} {'ratio':>6} {'same cost':>9}")
-    ratios = []
+          f"{'new ls':>8} {'ratio':>6} {'old cpu':>8} {'new cpu':>8} {'ratio':>6} "
+          f"{'same cost':>9}")
+    ratios, cpu_ratios = [], []
     for (c, s), runs in times.items():
         o = statistics.median(r["runtime"] for r in runs["old"])
         n = statistics.median(r["runtime"] for r in runs["new"])
         ol = statistics.median(r["ls"] for r in runs["old"])
         nl = statistics.median(r["ls"] for r in runs["new"])
+        oc = statistics.median(r["cpu"] for r in runs["old"])
+        nc = statistics.median(r["cpu"] for r in runs["new"])
         same = all(a["cost"] == b["cost"] for a, b in zip(runs["old"], runs["new"], strict=True))
         ratios.append(n / o)
+        cpu_ratios.append(nc / oc)
         print(f"{c:>4} {s:>4} {o:>8.3f} {n:>8.3f} {n / o:>6.3f} {ol:>8.3f} {nl:>8.3f} "
-              f"{nl / ol:>6.3f} {'yes' if same else 'NO':>9}")
+              f"{nl / ol:>6.3f} {oc:>8.3f} {nc:>8.3f} {nc / oc:>6.3f} "
+              f"{'yes' if same else 'NO':>9}")
     gm = statistics.geometric_mean(ratios)
-    print(f"geometric mean of the total-time ratios: {gm:.3f} (max {max(ratios):.3f})")
+    print(f"geometric mean of the total-time ratios: {gm:.3f} (max {max(ratios):.3f}); "
+          f"of the CPU-time ratios: {statistics.geometric_mean(cpu_ratios):.3f} "
+          f"(max {max(cpu_ratios):.3f})")
 
 
 if __name__ == "__main__":

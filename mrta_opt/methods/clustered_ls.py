@@ -79,9 +79,11 @@ START_METHODS: tuple[str, ...] = ("clustered-ga", "nearest")
 
 
 #: The fleet fields the min-sum search keeps (the spec's ``honours``): each move and
-#: reinsertion checked against each robot's cap, loads and skills
-#: (:mod:`mrta_opt.blocks.search.limits`); refused under the makespan objectives.
-HONOURS = ("demand", "capacity", "skills", "max_tasks")
+#: reinsertion checked against each robot's cap, loads and skills, and its clock (windows,
+#: service times, speed, shift) (:mod:`mrta_opt.blocks.search.limits`); refused under the
+#: makespan objectives. End points (``end``) are refused.
+HONOURS = ("demand", "capacity", "service_time", "time_window", "skills", "max_tasks", "speed",
+           "shift")
 
 
 #: Tasks per region when ``regions`` is not given: one region (one search) below twice this
@@ -458,10 +460,15 @@ def _run_sum(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
 
 def _fleet_start(instance: Instance, routes: list[list[int]] | tuple[tuple[int, ...], ...],
                  budget: Budget) -> tuple[list[list[int]], str] | None:
-    """The start's routes made to keep the fleet's caps, loads and skills, and how
-    (:attr:`ClusteredLSInfo.start_repair`); ``nearest``'s routes when the repair strands a task;
-    ``None`` when that strands one too."""
+    """The start's routes made to keep the fleet's caps, loads, skills and clocks, and how
+    (:attr:`ClusteredLSInfo.start_repair`): repaired, or else the plain ``nearest`` routes
+    repaired, or else ``nearest``'s fleet greedy; ``None`` when that strands a task too."""
     fixed = repair_routes(instance, routes)
+    if fixed is None:
+        # the plain greedy's routes are another start to repair
+        plain = _start(instance, "nearest", budget, None)
+        assert plain.solution is not None
+        fixed = repair_routes(instance, plain.solution.routes)
     if fixed is not None:
         ev = evaluate(instance, fixed)
         if not ev.feasible:

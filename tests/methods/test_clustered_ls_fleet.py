@@ -1,6 +1,7 @@
-"""clustered-ls on fleet instances: the loads, skills and per-robot caps it honours, against
-brute force on tiny instances and published CVRPLIB optima; the fields and objectives it
-refuses, naming them; an honest ``no_solution`` when no route set keeps the limits."""
+"""clustered-ls on fleet instances: the loads, skills, per-robot caps and clocks (windows,
+service times, speeds, shifts) it honours, against brute force on tiny instances and published
+CVRPLIB optima; the end points and objectives it refuses, naming them; an honest
+``no_solution`` when no route set keeps the limits."""
 
 from __future__ import annotations
 
@@ -47,6 +48,16 @@ CASES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
     "max_tasks": ({}, {"max_tasks": [1, None, 2]}),
     "together": ({"demand": [1, 1, 2, 1, 1, 2], "skills": [[], ["a"], [], [], ["a"], []]},
                  {"capacity": [4, 3, 3], "skills": [[], ["a"], ["a"]], "max_tasks": [3, 2, 2]}),
+    # windows that bind (the optimum 15.90 open, 30.75 closed; 13.30 and 24.54 without),
+    # with service times; an early window to wait for
+    "windows": ({"service_time": [1, 1, 2, 1, 1, 1],
+                 "time_window": [[0, 2], [0, 11], [0, 12], [0, 4], [3, None], [0, 7]]}, {}),
+    "speed+shift": ({"service_time": [0.5] * 6},
+                    {"speed": [1, 2, 0.5], "shift": [[0, 9], [2, 12], [0, 20]]}),
+    "all": ({"demand": [1, 1, 2, 1, 1, 2], "skills": [[], ["a"], [], [], ["a"], []],
+             "service_time": [1] * 6, "time_window": [None, [0, 9], None, [0, 8], None, None]},
+            {"capacity": [4, 3, 4], "skills": [[], ["a"], ["a"]], "max_tasks": [3, 2, 3],
+             "speed": [1, 1.5, 1], "shift": [[0, 30], [0, 25], [1, 30]]}),
 }
 
 
@@ -54,9 +65,9 @@ CASES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
 @pytest.mark.parametrize("case", list(CASES))
 def test_clustered_ls_keeps_the_limits_and_never_beats_brute_force(case: str,
                                                                    closed: bool) -> None:
-    """6 tasks, 3 robots, each constraint alone and together: a checked feasible result, never
-    cheaper than the brute-force optimum, and (on so small an instance, 1000 rounds) equal
-    to it."""
+    """6 tasks, 3 robots, each constraint alone and together (the clock's too): a checked
+    feasible result, never cheaper than the brute-force optimum, and (on so small an instance,
+    1000 rounds) equal to it."""
     raw_t, raw_r = CASES[case]
     inst = Instance(ROBOTS, TASKS, return_to_start=closed, max_tasks_per_robot=3,
                     task_fields=raw_t or None, robot_fields=raw_r or None)
@@ -72,18 +83,24 @@ def test_clustered_ls_keeps_the_limits_and_never_beats_brute_force(case: str,
 
 @pytest.mark.parametrize("seed", range(4))
 def test_random_tiny_fleets_never_beat_brute_force(seed: int) -> None:
-    """Random loads, skills and own caps on 6 tasks and 2 robots (open and closed by seed):
+    """Random loads, skills, own caps, windows, service times, speeds and shifts on 6 tasks and
+    2 robots (open and closed by seed):
     the result is feasible and at least the optimum; or ``no_solution`` only where brute force
     finds none either."""
     rng = np.random.default_rng(seed)
     tasks = rng.uniform(0, 10, size=(6, 2))
     robots = rng.uniform(0, 10, size=(2, 2))
     demand = rng.integers(1, 4, size=6).tolist()
+    early = rng.uniform(0, 20, size=6)
+    window = [[float(e), float(e) + 15.0] if rng.random() < 0.5 else None for e in early]
     inst = Instance(robots, tasks, return_to_start=bool(seed % 2),
                     task_fields={"demand": demand,
-                                 "skills": [["s"] if rng.random() < 0.3 else [] for _ in range(6)]},
+                                 "skills": [["s"] if rng.random() < 0.3 else [] for _ in range(6)],
+                                 "service_time": rng.uniform(0, 2, size=6).tolist(),
+                                 "time_window": window},
                     robot_fields={"capacity": [int(sum(demand)) // 2 + 1, sum(demand)],
-                                  "skills": [["s"], []], "max_tasks": [4, None]})
+                                  "skills": [["s"], []], "max_tasks": [4, None],
+                                  "speed": [1.0, 1.5], "shift": [[0, 80], [0, 70]]})
     best = _optimum(inst)
     res = solve(inst, "clustered-ls", seed=seed)
     if res.solution is None:
@@ -124,26 +141,19 @@ def test_no_route_set_that_keeps_the_loads_is_no_solution() -> None:
     assert "stranded" in res.info["note"]
 
 
-def test_the_spec_honours_loads_skills_and_own_caps() -> None:
+def test_the_spec_honours_every_field_but_end_points() -> None:
     assert set(get_spec("clustered-ls").honours) == set(HONOURS) == {
-        "demand", "capacity", "skills", "max_tasks"}
+        "demand", "capacity", "service_time", "time_window", "skills", "max_tasks", "speed",
+        "shift"}
 
 
-@pytest.mark.parametrize(("tasks", "robots", "field"), [
-    ({"time_window": [None, [0, 50], None, None, None, None]}, None, "time_window"),
-    ({"service_time": [1] * 6}, None, "service_time"),
-    (None, {"shift": [[0, 100]] * 3}, "shift"),
-    (None, {"speed": [1, 2, 1]}, "speed"),
-    (None, {"end": [1, None, None]}, "end"),
-])
-def test_the_clock_fields_and_end_points_are_refused(tasks: Any, robots: Any,
-                                                     field: str) -> None:
-    """The fields the search does not keep: an InputError naming the field, before any
+def test_end_points_are_refused() -> None:
+    """The field the search does not keep: an InputError naming ``end``, before any
     search."""
-    inst = Instance(ROBOTS, TASKS, task_fields=tasks, robot_fields=robots)
+    inst = Instance(ROBOTS, TASKS, robot_fields={"end": [1, None, None]})
     with pytest.raises(InputError) as e:
         solve(inst, "clustered-ls")
-    assert e.value.field == field
+    assert e.value.field == "end"
 
 
 @pytest.mark.parametrize("objective", ["makespan", "sum+makespan"])

@@ -32,6 +32,7 @@ ejection, the cheapest pair of places).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -40,8 +41,8 @@ from numpy.typing import NDArray
 from mrta_opt.blocks.search.legs import leg, search_costs
 from mrta_opt.core.instance import Instance
 
-__all__ = ["LIMIT_SLACK", "Limits", "fits", "insert_delta", "reload_route", "reload_routes",
-           "repair_routes", "search_limits", "takes"]
+__all__ = ["LIMIT_SLACK", "Limits", "fits", "insert_delta", "on_time",
+           "reload_route", "reload_routes", "repair_routes", "search_limits", "takes"]
 
 #: The relative slack of the search's limits: a tenth of the check's (core.fleet.TOLERANCE).
 LIMIT_SLACK = 1e-10
@@ -59,35 +60,54 @@ class Limits:
         ``(N_t, D)`` what each task loads, per dimension (``D`` 0 without loads and skills).
     limit
         ``(N_a, D)`` the most each robot's route may load, slack included (``inf``: none).
+    task_clock
+        ``(N_t, 3)`` per task its window's ``early``, its ``late`` (slack included) and its
+        service time; ``None`` without time fields (``service_time``, ``time_window``,
+        ``speed``, ``shift``): the compiled search then has a variant without any clock code
+        (numba prunes its ``is None`` branches), so the clocks cost nothing where there are
+        none.
+    robot_clock
+        ``(N_a, 3)`` per robot its shift start, its shift end (slack included) and the time a
+        unit of search cost takes (the search unit over its speed); ``None`` without time
+        fields.
     """
 
     cap: int
     demand: NDArray[np.float64]
     limit: NDArray[np.float64]
+    task_clock: NDArray[np.float64] | None
+    robot_clock: NDArray[np.float64] | None
 
     @property
     def dims(self) -> int:
         """``D``, the load dimensions kept."""
         return int(self.demand.shape[1])
 
-    def broken(self, rt: NDArray[np.int64], rl: NDArray[np.int64]) -> int | None:
-        """The first route of ``rt``/``rl`` (the search's arrays) that breaks its cap or a
-        load, or ``None``."""
+    def broken(self, d: Any, rt: NDArray[np.int64], rl: NDArray[np.int64]) -> int | None:
+        """The first route of ``rt``/``rl`` (the search's arrays, its legs ``d``) that breaks
+        its cap, a load or its clock, or ``None``."""
         over = rl > self.cap
-        if self.dims:
-            for r in range(len(rl)):
+        n_a = len(rl)
+        n_t = self.demand.shape[0]
+        for r in range(n_a):
+            if self.dims:
                 load = self.demand[rt[r, :rl[r]]].sum(axis=0)
                 over[r] |= bool((load > self.limit[r]).any())
+            if self.task_clock is not None:
+                over[r] |= not on_time(d, rt[r], rl[r], r, self.task_clock, self.robot_clock,
+                                       n_t, n_a)
         bad = np.flatnonzero(over)
         return int(bad[0]) if bad.size else None
 
 
-def search_limits(instance: Instance) -> Limits:
+def search_limits(instance: Instance, unit: float = 1.0) -> Limits:
     """The :class:`Limits` of an instance: the caps, the loads and the skills of its fleet
-    (the module docstring says how skills become loads); no dimension without fleet fields."""
+    (the module docstring says how skills become loads), its clocks when it has time fields,
+    for a search whose costs are in ``unit`` (:func:`~mrta_opt.blocks.search.legs.search_costs`);
+    no dimension and no clock without fleet fields."""
     n_t, n_a = instance.n_tasks, instance.n_robots
     if not instance.fields_used:
-        return Limits(instance.cap, np.zeros((n_t, 0)), np.zeros((n_a, 0)))
+        return Limits(instance.cap, np.zeros((n_t, 0)), np.zeros((n_a, 0)), None, None)
     fleet = instance.fleet
     dem_cols: list[NDArray[np.float64]] = []
     lim_cols: list[NDArray[np.float64]] = []
@@ -109,8 +129,17 @@ def search_limits(instance: Instance) -> Limits:
             lim_cols.append(np.where(lacking, 0.0, np.inf))
     demand = (np.column_stack(dem_cols) if dem_cols else np.zeros((n_t, 0)))
     limit = (np.column_stack(lim_cols) if lim_cols else np.zeros((n_a, 0)))
+    clocks: tuple[NDArray[np.float64] | None, NDArray[np.float64] | None] = (None, None)
+    if instance.has_time_fields:
+        late = np.asarray(fleet.late, dtype=np.float64)
+        end = np.asarray(fleet.shift_end, dtype=np.float64)
+        clocks = (np.ascontiguousarray(np.column_stack([
+                      fleet.early, late + LIMIT_SLACK * np.abs(late), fleet.service])),
+                  np.ascontiguousarray(np.column_stack([
+                      fleet.shift_start, end + LIMIT_SLACK * np.abs(end),
+                      unit / np.asarray(fleet.speed, dtype=np.float64)])))
     return Limits(instance.cap, np.ascontiguousarray(demand, dtype=np.float64),
-                  np.ascontiguousarray(limit, dtype=np.float64))
+                  np.ascontiguousarray(limit, dtype=np.float64), *clocks)
 
 
 @numba.njit(cache=True)
@@ -163,17 +192,52 @@ def takes(pre, dem, lim, rl, cap, r, t):
 
 
 @numba.njit(cache=True)
-def insert_delta(d, rt, rl, r, t, n_t, n_a, best):
+def on_time(d, buf, n, r, tw, rc, n_t, n_a):
+    """Whether robot ``r``'s route ``buf[:n]`` starts every service by its window's ``late``
+    and finishes by its shift end, on the clock of :mod:`mrta_opt.core.schedule` (always
+    without clocks: ``tw`` of no rows)."""
+    if n == 0:
+        return True
+    f = rc[r, 2]
+    t = rc[r, 0]
+    prev = n_t + r
+    for i in range(n):
+        x = buf[i]
+        start = max(t + leg(d, prev, x) * f, tw[x, 0])
+        if start > tw[x, 1]:
+            return False
+        t = start + tw[x, 2]
+        prev = x
+    # the leg into the end node is the way home, or nothing on an open route
+    t += leg(d, prev, n_t + n_a + r) * f
+    return t <= rc[r, 1]
+
+
+@numba.njit(cache=True)
+def insert_delta(d, rt, rl, r, t, n_t, n_a, best, tw, rc, buf):
     """The cheapest place for task ``t`` in route ``r``: (delta, position), the first of the
-    cheapest; (``best``, -1) when none is below ``best``."""
+    cheapest; (``best``, -1) when none is below ``best``. With clocks (``tw`` of some rows)
+    among the places that keep the route on time: each place cheaper than the best so far is
+    checked on its whole clock (``buf`` is scratch)."""
     bi = -1
     prev = n_t + r
-    for i in range(rl[r] + 1):
-        nxt = rt[r, i] if i < rl[r] else n_t + n_a + r
+    n = rl[r]
+    for i in range(n + 1):
+        nxt = rt[r, i] if i < n else n_t + n_a + r
         delta = leg(d, prev, t) + leg(d, t, nxt) - leg(d, prev, nxt)
         if delta < best:
-            best = delta
-            bi = i
+            if tw is not None:
+                for j in range(i):
+                    buf[j] = rt[r, j]
+                buf[i] = t
+                for j in range(i, n):
+                    buf[j + 1] = rt[r, j]
+                if on_time(d, buf, n + 1, r, tw, rc, n_t, n_a):
+                    best = delta
+                    bi = i
+            else:
+                best = delta
+                bi = i
         prev = nxt
     return best, bi
 
@@ -198,8 +262,10 @@ def _drop(rt, rl, r, i):
 
 
 @numba.njit(cache=True)
-def _repair(d, rt, rl, cap, pre, dem, lim, size, n_t, n_a):
-    """Make every route keep its limits; the number of tasks that found no place (0: done)."""
+def _repair(d, rt, rl, cap, pre, dem, lim, tw, rc, size, n_t, n_a):
+    """Make every route keep its limits and clock; the number of tasks that found no place
+    (0: done)."""
+    buf = np.empty(rt.shape[1] + 1, dtype=np.int64)
     out = np.empty(n_t, dtype=np.int64)
     n_out = 0
     reload_routes(pre, dem, rt, rl)
@@ -241,6 +307,9 @@ def _repair(d, rt, rl, cap, pre, dem, lim, size, n_t, n_a):
             _drop(rt, rl, r, bi)
             reload_route(pre, dem, rt, rl, r)
             k = _over(pre, lim, rl, cap, r)
+        if tw is not None:
+            n_out = _repair_clock(d, rt, rl, r, tw, rc, n_t, n_a, out, n_out)
+            reload_route(pre, dem, rt, rl, r)
     # back at the cheapest place that can take them, the largest first
     order = np.argsort(-size[out[:n_out]], kind="mergesort")
     failed = 0
@@ -252,17 +321,54 @@ def _repair(d, rt, rl, cap, pre, dem, lim, size, n_t, n_a):
         for r in range(n_a):
             if not takes(pre, dem, lim, rl, cap, r, t):
                 continue
-            c, i = insert_delta(d, rt, rl, r, t, n_t, n_a, best)
+            c, i = insert_delta(d, rt, rl, r, t, n_t, n_a, best, tw, rc, buf)
             if i >= 0:
                 best = c
                 br = r
                 bi = i
-        if br < 0 and not _eject(d, rt, rl, cap, pre, dem, lim, t, n_t, n_a):
+        if br < 0 and not _eject(d, rt, rl, cap, pre, dem, lim, tw, rc, buf, t, n_t, n_a):
             failed += 1
             continue
         if br >= 0:
             _put(rt, rl, pre, dem, br, bi, t)
     return failed
+
+
+@numba.njit(cache=True)
+def _repair_clock(d, rt, rl, r, tw, rc, n_t, n_a, out, n_out):
+    """Take from route ``r`` each task whose service would start after its window's ``late``
+    (on the clock of the tasks kept before it), then, while it finishes after its shift end,
+    the task that saves the most length; they go to ``out``, whose new length is returned."""
+    f = rc[r, 2]
+    t = rc[r, 0]
+    prev = n_t + r
+    i = 0
+    while i < rl[r]:
+        x = rt[r, i]
+        start = max(t + leg(d, prev, x) * f, tw[x, 0])
+        if start > tw[x, 1]:
+            out[n_out] = x
+            n_out += 1
+            _drop(rt, rl, r, i)
+            continue
+        t = start + tw[x, 2]
+        prev = x
+        i += 1
+    while not on_time(d, rt[r], rl[r], r, tw, rc, n_t, n_a):
+        bi = -1
+        best = -np.inf
+        for i in range(rl[r]):
+            x = rt[r, i]
+            p = n_t + r if i == 0 else rt[r, i - 1]
+            nxt = rt[r, i + 1] if i + 1 < rl[r] else n_t + n_a + r
+            save = leg(d, p, x) + leg(d, x, nxt) - leg(d, p, nxt)
+            if save > best:
+                best = save
+                bi = i
+        out[n_out] = rt[r, bi]
+        n_out += 1
+        _drop(rt, rl, r, bi)
+    return n_out
 
 
 @numba.njit(cache=True)
@@ -275,10 +381,10 @@ def _put(rt, rl, pre, dem, r, i, t):
 
 
 @numba.njit(cache=True)
-def _eject(d, rt, rl, cap, pre, dem, lim, t, n_t, n_a):
+def _eject(d, rt, rl, cap, pre, dem, lim, tw, rc, buf, t, n_t, n_a):
     """Place ``t``, which no route can take as it is, in the place of a task ``x`` that then
-    goes to another route that can take it (the cheapest such pair of places); ``False``
-    when there is none."""
+    goes to another route that can take it (the cheapest such pair of places, each route on
+    time with clocks); ``False`` when there is none."""
     nd = dem.shape[1]
     best = np.inf
     bx = -1
@@ -299,10 +405,16 @@ def _eject(d, rt, rl, cap, pre, dem, lim, t, n_t, n_a):
             prev = n_t + r if i == 0 else rt[r, i - 1]
             nxt = rt[r, i + 1] if i + 1 < rl[r] else n_t + n_a + r
             here = leg(d, prev, t) + leg(d, t, nxt) - leg(d, prev, x) - leg(d, x, nxt)
+            if tw is not None:
+                for j in range(rl[r]):
+                    buf[j] = rt[r, j]
+                buf[i] = t
+                if not on_time(d, buf, rl[r], r, tw, rc, n_t, n_a):
+                    continue
             for s in range(n_a):
                 if s == r or not takes(pre, dem, lim, rl, cap, s, x):
                     continue
-                c, j = insert_delta(d, rt, rl, s, x, n_t, n_a, best - here)
+                c, j = insert_delta(d, rt, rl, s, x, n_t, n_a, best - here, tw, rc, buf)
                 if j >= 0:
                     best = here + c
                     bx, br, bi, bs, bj = x, r, i, s, j
@@ -319,7 +431,6 @@ def repair_routes(instance: Instance, routes: list[list[int]] | tuple[tuple[int,
     """A route set that keeps every limit of :func:`search_limits`, made from ``routes`` (each
     task once, each route within ``instance.cap``) by the module docstring's repair; the routes
     unchanged when they keep them already, ``None`` when some task finds no place."""
-    lim = search_limits(instance)
     n_t, n_a = instance.n_tasks, instance.n_robots
     width = max(instance.cap, 1)
     rt = np.full((n_a, width), -1, dtype=np.int64)
@@ -327,7 +438,8 @@ def repair_routes(instance: Instance, routes: list[list[int]] | tuple[tuple[int,
     for r, route in enumerate(routes):
         rt[r, :len(route)] = route
         rl[r] = len(route)
-    d, _ = search_costs(instance)
+    d, unit = search_costs(instance)
+    lim = search_limits(instance, unit)
     pre = np.zeros((n_a, width + 1, lim.dims))
     # the largest first: each load as a share of the largest finite limit of its dimension
     scale = np.ones(lim.dims)
@@ -336,7 +448,7 @@ def repair_routes(instance: Instance, routes: list[list[int]] | tuple[tuple[int,
         top = float(finite.max()) if finite.size else 0.0
         scale[k] = top if top > 0 else 1.0
     size = (lim.demand / scale).sum(axis=1) if lim.dims else np.zeros(n_t)
-    if _repair(d, rt, rl, lim.cap, pre, lim.demand, lim.limit, np.ascontiguousarray(size),
-               n_t, n_a):
+    if _repair(d, rt, rl, lim.cap, pre, lim.demand, lim.limit, lim.task_clock, lim.robot_clock,
+               np.ascontiguousarray(size), n_t, n_a):
         return None
     return [[int(t) for t in rt[r, :rl[r]]] for r in range(n_a)]

@@ -190,11 +190,12 @@ def _insertion_floor(box, arc, r, x, y, prune, scale):
 
 
 @numba.njit(cache=True)
-def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, rng, q,
-                   lastmod, clock, removed, b1, merge, pts, prune, scale):
+def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, pre, dem, lim, tw, rc, n_t, n_a, rng,
+                   q, lastmod, clock, removed, b1, merge, pts, prune, scale):
     """One ruin (task ``c`` drawn and its ``q - 1`` nearest) and recreate, each task at its
     cheapest place on a route that can take it; ``False`` when one found none (a round on a
-    fleet instance whose limits bind; the caller restores the routes)."""
+    fleet instance whose limits bind; the caller restores the routes). With clocks (``tw``
+    of some rows) a place must keep the route on time too."""
     loads = lim.shape[1] > 0
     c = rng.integers(0, n_t)
     removed[0] = c
@@ -246,7 +247,8 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n
                 if not gone[nb]:
                     r0 = route_of[nb]
                     if takes(pre, dem, lim, rl, cap, r0, t):
-                        bound, _ = insert_delta(d, rt, rl, r0, t, n_t, n_a, np.inf)
+                        bound, _ = insert_delta(d, rt, rl, r0, t, n_t, n_a, np.inf, tw, rc,
+                                                b1)
                     break
         for rr in range(2 * n_a):
             r = rr % n_a
@@ -261,7 +263,7 @@ def _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n
                 floor = _insertion_floor(box, arc, r, pts[t, 0], pts[t, 1], prune, scale)
                 if floor > bound or floor >= best:
                     continue
-            cost, i = insert_delta(d, rt, rl, r, t, n_t, n_a, best)
+            cost, i = insert_delta(d, rt, rl, r, t, n_t, n_a, best, tw, rc, b1)
             if i >= 0:
                 best = cost
                 br = r
@@ -304,9 +306,9 @@ def _skip_state(neigh, n_t, n_a):
 
 
 @numba.njit(cache=True)
-def _search(d, neigh, near, rt, rl, cap, dem, lim, n_t, n_a, flags, max_seg, rng, n_iter,
-            ruin_min, ruin_max, threshold, merge_share, state, best_rt, best_rl, pts, prune,
-            scale, skip):
+def _search(d, neigh, near, rt, rl, cap, dem, lim, tw, rc, n_t, n_a, flags, max_seg, rng,
+            n_iter, ruin_min, ruin_max, threshold, merge_share, state, best_rt, best_rl, pts,
+            prune, scale, skip):
     """Run ``n_iter`` rounds of ruin-recreate + descent from ``rt``, continuing ``state``.
 
     ``state`` = [rounds done, total rounds, best cost, current cost, descended]. ``rt``/``rl``
@@ -314,8 +316,9 @@ def _search(d, neigh, near, rt, rl, cap, dem, lim, n_t, n_a, flags, max_seg, rng
     ``skip`` (:func:`_skip_state`) carries the descents' timestamps across calls: a call
     starts from a local optimum, so without them its first descent would try every pair
     again and find nothing: the same routes, in less time (benchmarks/runs/bench_pyvrp/README.md).
-    ``dem``, ``lim``: the loads (:class:`~mrta_opt.blocks.search.limits.Limits`); a round whose
-    recreate finds no place for a task is undone, as a rejected one.
+    ``dem``, ``lim``, ``tw``, ``rc``: the loads and clocks
+    (:class:`~mrta_opt.blocks.search.limits.Limits`); a round whose recreate finds no place for
+    a task is undone, as a rejected one.
     """
     route_of = np.zeros(n_t, dtype=np.int64)
     pos_of = np.zeros(n_t, dtype=np.int64)
@@ -335,8 +338,8 @@ def _search(d, neigh, near, rt, rl, cap, dem, lim, n_t, n_a, flags, max_seg, rng
     total = max(state[1], 1.0)
     if state[4] == 0.0:
         state[4] = 1.0
-        descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, flags, max_seg,
-                order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked)
+        descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, tw, rc, n_t, n_a, flags,
+                max_seg, order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked)
         cur = state_cost(d, rt, rl, n_t, n_a)
         if cur < state[2]:
             state[2] = cur
@@ -351,16 +354,16 @@ def _search(d, neigh, near, rt, rl, cap, dem, lim, n_t, n_a, flags, max_seg, rng
         keep_rl[:] = rl
         q = rng.integers(lo, hi + 1)
         merge = merge_share > 0.0 and rng.random() < merge_share
-        if _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, rng,
-                          q, lastmod, clock, removed, b1, merge, pts, prune, scale):
+        if _ruin_recreate(d, near, rt, rl, route_of, pos_of, cap, pre, dem, lim, tw, rc, n_t,
+                          n_a, rng, q, lastmod, clock, removed, b1, merge, pts, prune, scale):
             for k in range(n_t - 1, 0, -1):
                 j = rng.integers(0, k + 1)
                 tmp = order[k]
                 order[k] = order[j]
                 order[j] = tmp
-            descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, flags,
-                    max_seg, order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty,
-                    marked)
+            descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, tw, rc, n_t, n_a,
+                    flags, max_seg, order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx,
+                    dirty, marked)
             new = state_cost(d, rt, rl, n_t, n_a)
         else:
             new = np.inf  # a task found no place: the round is undone below
@@ -455,12 +458,13 @@ def improve_routes(
     p = params if params is not None else LSParams()
     n_t, n_a, cap = instance.n_tasks, instance.n_robots, instance.cap
     st = RouteState.from_routes(routes, cap)
-    limits = search_limits(instance)
-    broken = limits.broken(st.rt, st.rl)
-    if broken is not None:
-        raise InputError("routes", f"route {broken} breaks its robot's limits (its cap, loads "
-                                   "or skills); repair_routes makes a start that keeps them")
     d, unit = search_costs(instance, legs)
+    limits = search_limits(instance, unit)
+    broken = limits.broken(d, st.rt, st.rl)
+    if broken is not None:
+        raise InputError("routes", f"route {broken} breaks its robot's limits (its cap, loads, "
+                                   "skills, windows or shift); repair_routes makes a start that "
+                                   "keeps them")
     kind = "dense" if isinstance(d, np.ndarray) else "lazy"
     anytime = p.ils_iterations is None and deadline is not None
     rounds = DEFAULT_ROUNDS if p.ils_iterations is None else p.ils_iterations
@@ -488,9 +492,10 @@ def improve_routes(
     scale = np.float64(1.0 / unit)
     # the first call does the descent and no rounds, to record its cost
     with interrupt.restore_ctrl_c():
-        _search(d, neigh, near, st.rt, st.rl, cap, limits.demand, limits.limit, n_t,
-                n_a, flags, p.max_segment, rng, 0, p.ruin_min, p.ruin_max, threshold,
-                p.merge_share, state, best_rt, best_rl, pts, prune, scale, skip)
+        _search(d, neigh, near, st.rt, st.rl, cap, limits.demand, limits.limit,
+                limits.task_clock, limits.robot_clock, n_t, n_a, flags, p.max_segment, rng, 0,
+                p.ruin_min, p.ruin_max, threshold, p.merge_share, state, best_rt, best_rl, pts,
+                prune, scale, skip)
     descent = float(state[3])
     done = 0
     trace: list[tuple[int, float]] = [(0, float(state[2]))]
@@ -512,8 +517,9 @@ def improve_routes(
             step = min(chunk, rounds - done)
         with interrupt.restore_ctrl_c():
             _search(d, neigh, near, st.rt, st.rl, cap, limits.demand, limits.limit,
-                    n_t, n_a, flags, p.max_segment, rng, step, p.ruin_min, p.ruin_max,
-                    threshold, p.merge_share, state, best_rt, best_rl, pts, prune, scale, skip)
+                    limits.task_clock, limits.robot_clock, n_t, n_a, flags, p.max_segment, rng,
+                    step, p.ruin_min, p.ruin_max, threshold, p.merge_share, state, best_rt,
+                    best_rl, pts, prune, scale, skip)
         done += step
         trace.append((done, float(state[2])))
     best = RouteState(best_rt, best_rl)

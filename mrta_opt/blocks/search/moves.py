@@ -7,7 +7,9 @@ starts so that empty routes can be entered:
 tried, and a task with no such pair is passed over at one look (its dirty flag). The cap
 ``L_t`` and, on a fleet instance, each robot's own cap, loads and skills
 (:mod:`~mrta_opt.blocks.search.limits`, ``O(dimensions)`` per move) are checked before any move
-is scored. Legs are read by :func:`~mrta_opt.blocks.search.legs.leg`
+is scored; with time fields an improving move is applied, its two routes' clocks checked
+(``O(route length)``, only for the moves that gain) and the move undone if one is late, the
+pair's next improving move tried instead. Legs are read by :func:`~mrta_opt.blocks.search.legs.leg`
 (a node matrix, or computed from coordinates).
 
 Moves (each can be switched off, for the ablation in ``benchmarks/ablate_improve.py``):
@@ -32,9 +34,10 @@ off** (:func:`~mrta_opt.blocks.search.localsearch.search_flags`): ``two_opt``,
 from __future__ import annotations
 
 import numba
+import numpy as np
 
 from mrta_opt.blocks.search.legs import leg, route_node
-from mrta_opt.blocks.search.limits import fits, reload_route
+from mrta_opt.blocks.search.limits import fits, on_time, reload_route
 
 __all__ = ["EPS", "MOVES", "descend", "index_routes", "store_route"]
 
@@ -181,16 +184,42 @@ def _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1):
     store_route(r, b1, n, rt, rl, route_of, pos_of)
 
 
+@numba.njit(cache=True)
+def _save(rt, rl, ru, rv, s1, s2):
+    # routes ru and rv as they are, length first, to put back after a move that is late
+    s1[0] = rl[ru]
+    for i in range(rl[ru]):
+        s1[i + 1] = rt[ru, i]
+    s2[0] = rl[rv]
+    for i in range(rl[rv]):
+        s2[i + 1] = rt[rv, i]
+
+
+@numba.njit(cache=True)
+def _on_time_or_back(d, rt, rl, route_of, pos_of, ru, rv, s1, s2, tw, rc, n_t, n_a):
+    """Whether routes ``ru`` and ``rv`` keep their clocks after a move; if not, they are put
+    back as :func:`_save` kept them (``ru``'s from ``s1``, ``rv``'s from ``s2``)."""
+    if on_time(d, rt[ru], rl[ru], ru, tw, rc, n_t, n_a) and (
+            rv == ru or on_time(d, rt[rv], rl[rv], rv, tw, rc, n_t, n_a)):
+        return True
+    store_route(ru, s1[1:], s1[0], rt, rl, route_of, pos_of)
+    if rv != ru:
+        store_route(rv, s2[1:], s2[0], rt, rl, route_of, pos_of)
+    return False
+
+
 # inlined into descend, its one caller: as a call, its array arguments (the limits' too)
 # cost a third of the search's time (benchmarks/bench_fleet_speed.py)
 @numba.njit(cache=True, inline="always")
-def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags, max_seg, b1,
-              b2):
+def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, flags, max_seg,
+              b1, b2, skip):
     """Apply the first improving move between task ``u`` and node ``v``; return its gain.
 
     ``cap`` is the shared task cap, ``pre`` and ``lim`` the routes' prefix loads and the
     robots' limits (:mod:`~mrta_opt.blocks.search.limits`: own caps, loads, skills; no
-    dimension without fleet fields).
+    dimension without fleet fields). With clocks (``tw`` not ``None``) the first ``skip``
+    improving moves are passed over (the caller undid them: they made a route late); without,
+    numba prunes the ``tw is None`` branches when it compiles, so the code is today's.
     """
     loads = lim.shape[1] > 0
     ru = route_of[u]
@@ -236,9 +265,15 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags,
                         la_ = a1 if ra else a2
                         delta = base + leg(d, v, f) + leg(d, la_, nb) - old
                         if delta < -EPS:
-                            _apply_exchange(ru, iu, la, ra, rv, iv, 0, 0, rt, rl, route_of,
-                                            pos_of, b1, b2)
-                            return -delta
+                            if tw is None:
+                                _apply_exchange(ru, iu, la, ra, rv, iv, 0, 0, rt, rl, route_of,
+                                                pos_of, b1, b2)
+                                return -delta
+                            if skip == 0:
+                                _apply_exchange(ru, iu, la, ra, rv, iv, 0, 0, rt, rl, route_of,
+                                                pos_of, b1, b2)
+                                return -delta
+                            skip -= 1
                 else:
                     bb1 = rt[rv, iv + 1]
                     bb2 = rt[rv, iv + lb]
@@ -252,9 +287,15 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags,
                             lg = bb1 if rb else bb2
                             delta = leg(d, pa, g) + leg(d, lg, na) + ins_a - old
                             if delta < -EPS:
-                                _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl,
-                                                route_of, pos_of, b1, b2)
-                                return -delta
+                                if tw is None:
+                                    _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl,
+                                                    route_of, pos_of, b1, b2)
+                                    return -delta
+                                if skip == 0:
+                                    _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl,
+                                                    route_of, pos_of, b1, b2)
+                                    return -delta
+                                skip -= 1
         if flags[4]:
             # tails: (cu, cv) = (iu-1, iv) joins v -> u; (iu, iv-1) joins u -> v
             for variant in range(2):
@@ -296,8 +337,13 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags,
                     new_u = leg(d, hu, eu)
                 delta = new_u + new_v - old
                 if delta < -EPS:
-                    _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
-                    return -delta
+                    if tw is None:
+                        _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
+                        return -delta
+                    if skip == 0:
+                        _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
+                        return -delta
+                    skip -= 1
         if flags[7] and iv >= 0:
             # ru = ru[:iu+1] + reversed(rv[:iv+1]); rv = reversed(ru[iu+1:]) + rv[iv+1:]
             len_tu = rl[ru] - iu - 1
@@ -319,8 +365,13 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags,
                     new += leg(d, sv0, sv)
                 delta = new - old
                 if delta < -EPS:
-                    _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
-                    return -delta
+                    if tw is None:
+                        _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
+                        return -delta
+                    if skip == 0:
+                        _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
+                        return -delta
+                    skip -= 1
         return 0.0
     # same route
     r = ru
@@ -335,16 +386,26 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags,
             # reverse i+1..j: x-y and xn-yn become adjacent
             delta = leg(d, x, y) + leg(d, xn, yn) - leg(d, x, xn) - leg(d, y, yn)
             if delta < -EPS:
-                _apply_reverse(r, i + 1, j, rt, rl, route_of, pos_of, b1)
-                return -delta
+                if tw is None:
+                    _apply_reverse(r, i + 1, j, rt, rl, route_of, pos_of, b1)
+                    return -delta
+                if skip == 0:
+                    _apply_reverse(r, i + 1, j, rt, rl, route_of, pos_of, b1)
+                    return -delta
+                skip -= 1
             if i >= 0:
                 # reverse i..j-1: x and y become adjacent the other way round
                 xp = route_node(rt, rl, r, i - 1, n_t, n_a)
                 yp = rt[r, j - 1]
                 delta = leg(d, xp, yp) + leg(d, x, y) - leg(d, xp, x) - leg(d, yp, y)
                 if delta < -EPS:
-                    _apply_reverse(r, i, j - 1, rt, rl, route_of, pos_of, b1)
-                    return -delta
+                    if tw is None:
+                        _apply_reverse(r, i, j - 1, rt, rl, route_of, pos_of, b1)
+                        return -delta
+                    if skip == 0:
+                        _apply_reverse(r, i, j - 1, rt, rl, route_of, pos_of, b1)
+                        return -delta
+                    skip -= 1
     if flags[6]:
         for la in range(1, max_seg + 1):
             if iu + la > rl[r]:
@@ -364,8 +425,13 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags,
                 la_ = a1 if ra else a2
                 delta = base + leg(d, v, f) + leg(d, la_, w)
                 if delta < -EPS:
-                    _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1)
-                    return -delta
+                    if tw is None:
+                        _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1)
+                        return -delta
+                    if skip == 0:
+                        _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1)
+                        return -delta
+                    skip -= 1
     return 0.0
 
 
@@ -384,8 +450,8 @@ def _mark_route(r, rt, rl, n_t, rev_ptr, rev_idx, dirty):
 
 
 @numba.njit(cache=True)
-def descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, flags, max_seg,
-            order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked):
+def descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, tw, rc, n_t, n_a, flags,
+            max_seg, order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked):
     """First-improvement descent to a local optimum; returns the total gain and move count.
 
     A pair is tried when one of its two routes changed since its task was last visited
@@ -394,9 +460,15 @@ def descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, fl
     descent (``lastmod`` after ``marked``) are marked first, then every route a move changes.
     The same pairs are tried in the same order as by looking at every pair. ``pre``, ``dem``
     and ``lim``: the loads of :mod:`~mrta_opt.blocks.search.limits`, the prefix loads kept up
-    to date after every move.
+    to date after every move; ``tw``, ``rc``: its clocks (``None`` without time fields: a
+    compiled variant of its own, without any clock code), with which a move that makes a route
+    late is undone and the pair's next improving move tried.
     """
     loads = lim.shape[1] > 0
+    # the two routes before a move, to undo one that makes a route late (clocks only)
+    width = 0 if tw is None else rt.shape[1] + 1
+    s1 = np.empty(width, dtype=np.int64)
+    s2 = np.empty(width, dtype=np.int64)
     for r in range(n_a):
         if lastmod[r] > marked[0]:
             _mark_route(r, rt, rl, n_t, rev_ptr, rev_idx, dirty)
@@ -418,8 +490,20 @@ def descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, n_t, n_a, fl
                 rv = route_of[v] if v < n_t else v - n_t
                 if lastmod[ru] < since and lastmod[rv] < since:
                     continue
-                g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a,
-                              flags, max_seg, b1, b2)
+                # with clocks, the pair's first improving move that keeps both routes on time
+                # (one call site: _try_pair is inlined here)
+                skip = 0
+                while True:
+                    if tw is not None:
+                        _save(rt, rl, ru, rv, s1, s2)
+                    g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t,
+                                  n_a, flags, max_seg, b1, b2, skip)
+                    if tw is None:
+                        break
+                    if g == 0.0 or _on_time_or_back(d, rt, rl, route_of, pos_of, ru, rv, s1,
+                                                    s2, tw, rc, n_t, n_a):
+                        break
+                    skip += 1
                 if g > 0.0:
                     if loads:
                         reload_route(pre, dem, rt, rl, ru)

@@ -74,6 +74,32 @@ def test_repair_makes_a_broken_start_keep_every_limit(seed: int) -> None:
     assert ev.feasible, ev.reason
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_repair_makes_a_broken_start_keep_every_window_and_shift(seed: int) -> None:
+    """Windows (half the tasks), service times, speeds and shifts that today's routes break:
+    the repair's routes pass the check."""
+    inst = _fleet(40, 5, seed, closed=bool(seed % 2))
+    rng = np.random.default_rng(seed)
+    early = rng.uniform(0, 1500, size=40)
+    tf = inst.task_fields.to_dict()
+    tf.update(service_time=[5.0] * 40,
+              time_window=[[float(e), float(e) + 1000] if t % 2 else None
+                           for t, e in enumerate(early)])
+    rf = inst.robot_fields.to_dict()
+    rf.update(speed=[1.0, 1.5, 1.0, 2.0, 1.0], shift=[[0, 4000]] * 5)
+    inst = inst.with_(task_fields=tf, robot_fields=rf)
+    start = nearest_routes(inst.with_(task_fields=None, robot_fields=None))
+    assert not evaluate(inst, start).feasible
+    fixed = repair_routes(inst, start)
+    assert fixed is not None
+    ev = evaluate(inst, fixed)
+    assert ev.feasible, ev.reason
+    routes, _ = improve_routes(inst, fixed, np.random.default_rng(0), LSParams(ils_iterations=100))
+    ev2 = evaluate(inst, routes)
+    assert ev2.feasible, ev2.reason
+    assert ev2.cost <= ev.cost + 1e-9
+
+
 def test_repair_keeps_routes_that_keep_the_limits() -> None:
     inst = _fleet(12, 3, 1, skills=False, caps=False).with_(
         robot_fields={"capacity": [1000.0] * 3})
