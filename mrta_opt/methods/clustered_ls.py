@@ -32,11 +32,12 @@ computed when asked for, moves among each task's nearest tasks and starts), and 
 cheapest of the starts is descended.
 
 Fleets (docs/METHODS.md, "Fleets in clustered-ls"): under ``objective: sum`` the search keeps
-the loads, skills and per-robot caps (:data:`HONOURS`;
-:mod:`mrta_opt.blocks.search.limits`). The start is computed without them and repaired
-(:func:`~mrta_opt.blocks.search.limits.repair_routes`), or replaced by ``nearest``'s fleet
-greedy when the repair strands a task; when that strands one too, the status is
-``no_solution``. Under the makespan objectives a fleet field is refused, naming it.
+the loads, skills, per-robot caps and clocks (windows, service times, speeds, shifts;
+:data:`HONOURS`; :mod:`mrta_opt.blocks.search.limits`). The start is computed without them and
+repaired (:func:`~mrta_opt.blocks.search.limits.repair_routes`), or replaced by the repaired
+plain ``nearest`` routes, or by ``nearest``'s fleet greedy, when the repair strands a task;
+when all strand one, the status is ``no_solution``. Under the makespan objectives a fleet
+field is refused, naming it; end points always are.
 """
 
 from __future__ import annotations
@@ -185,10 +186,11 @@ class ClusteredLSInfo(Info):
     improvement
         ``(start cost - final cost) / start cost``.
     start_repair
-        On a fleet instance: ``"kept"`` (the start kept every cap, load and skill),
-        ``"repaired"`` (:func:`~mrta_opt.blocks.search.limits.repair_routes` made it keep them)
-        or ``"nearest"`` (the repair failed; ``nearest``'s routes, which keep them, were
-        improved instead); ``None`` without fleet fields.
+        On a fleet instance: ``"kept"`` (the start kept every cap, load, skill and clock),
+        ``"repaired"`` (:func:`~mrta_opt.blocks.search.limits.repair_routes` made it, or the
+        plain ``nearest`` routes, keep them) or ``"nearest"`` (both repairs failed;
+        ``nearest``'s fleet routes, which keep them, were improved instead); ``None`` without
+        fleet fields.
     """
 
     start: str
@@ -400,7 +402,7 @@ def _run_sum(instance: Instance, budget: Budget, opts: ClusteredLSOptions,
                           seed=seed, info=ClusteredLSNoStartInfo(
                               start=start, note="the start's repair and nearest's greedy both "
                                                 "stranded a task: no route set that keeps the "
-                                                "caps, loads and skills was found"))
+                                                "caps, loads, skills and clocks was found"))
         routes, repair = found
         start_cost = evaluate(instance, routes).cost
         base = replace(base, cost=start_cost)

@@ -21,12 +21,19 @@ capacity plus ``1e-10`` of it, ten times tighter than the check's slack
 (:data:`~mrta_opt.core.fleet.TOLERANCE`), so sums in another order never make the check
 disagree.
 
-:func:`repair_routes` turns a start that breaks a limit (clustered-ga's, which knows no loads)
-into one that keeps them, or says it cannot: it takes from each route what breaks it (a task
-the robot can never carry, then the tasks that save the most length, until it fits), and puts
-each back at its cheapest place on a route that can take it, the largest loads first; a task
-that no route can take then takes the place of one that moves to another route (a one-step
-ejection, the cheapest pair of places).
+:func:`on_time` is a route's clock (docs/PROBLEM.md, "The clock"), in search units scaled by
+each robot's ``unit / speed``: each service by its window's ``late`` and the finish by the
+shift end, both with the same ``1e-10`` slack. The moves check it on an improving move's two
+routes (``O(route length)``), the recreate and the repair on each candidate place. Without
+time fields the clocks are ``None`` and numba compiles the search without clock code.
+
+:func:`repair_routes` turns a start that breaks a limit (clustered-ga's, which knows no fleet
+field) into one that keeps them, or says it cannot: it takes from each route what breaks it
+(a task the robot can never carry; the tasks that save the most length, until the loads fit;
+each task that would start after its ``late``; while the route finishes after its shift end,
+the task that saves the most), and puts each back at its cheapest place on a route that can
+take it, the largest loads first; a task that no route can take then takes the place of one
+that moves to another route (a one-step ejection, the cheapest pair of places).
 """
 
 from __future__ import annotations

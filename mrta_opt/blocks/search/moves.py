@@ -211,15 +211,14 @@ def _on_time_or_back(d, rt, rl, route_of, pos_of, ru, rv, s1, s2, tw, rc, n_t, n
 # inlined into descend, its one caller: as a call, its array arguments (the limits' too)
 # cost a third of the search's time (benchmarks/bench_fleet_speed.py)
 @numba.njit(cache=True, inline="always")
-def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, flags, max_seg,
-              b1, b2, skip):
+def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags, max_seg, b1,
+              b2, skip):
     """Apply the first improving move between task ``u`` and node ``v``; return its gain.
 
     ``cap`` is the shared task cap, ``pre`` and ``lim`` the routes' prefix loads and the
     robots' limits (:mod:`~mrta_opt.blocks.search.limits`: own caps, loads, skills; no
-    dimension without fleet fields). With clocks (``tw`` not ``None``) the first ``skip``
-    improving moves are passed over (the caller undid them: they made a route late); without,
-    numba prunes the ``tw is None`` branches when it compiles, so the code is today's.
+    dimension without fleet fields). The first ``skip`` improving moves are passed over (the
+    caller undid them: they made a route late; 0 without clocks).
     """
     loads = lim.shape[1] > 0
     ru = route_of[u]
@@ -265,10 +264,6 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, fl
                         la_ = a1 if ra else a2
                         delta = base + leg(d, v, f) + leg(d, la_, nb) - old
                         if delta < -EPS:
-                            if tw is None:
-                                _apply_exchange(ru, iu, la, ra, rv, iv, 0, 0, rt, rl, route_of,
-                                                pos_of, b1, b2)
-                                return -delta
                             if skip == 0:
                                 _apply_exchange(ru, iu, la, ra, rv, iv, 0, 0, rt, rl, route_of,
                                                 pos_of, b1, b2)
@@ -287,10 +282,6 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, fl
                             lg = bb1 if rb else bb2
                             delta = leg(d, pa, g) + leg(d, lg, na) + ins_a - old
                             if delta < -EPS:
-                                if tw is None:
-                                    _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl,
-                                                    route_of, pos_of, b1, b2)
-                                    return -delta
                                 if skip == 0:
                                     _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl,
                                                     route_of, pos_of, b1, b2)
@@ -337,9 +328,6 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, fl
                     new_u = leg(d, hu, eu)
                 delta = new_u + new_v - old
                 if delta < -EPS:
-                    if tw is None:
-                        _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
-                        return -delta
                     if skip == 0:
                         _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
                         return -delta
@@ -365,9 +353,6 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, fl
                     new += leg(d, sv0, sv)
                 delta = new - old
                 if delta < -EPS:
-                    if tw is None:
-                        _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
-                        return -delta
                     if skip == 0:
                         _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
                         return -delta
@@ -386,9 +371,6 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, fl
             # reverse i+1..j: x-y and xn-yn become adjacent
             delta = leg(d, x, y) + leg(d, xn, yn) - leg(d, x, xn) - leg(d, y, yn)
             if delta < -EPS:
-                if tw is None:
-                    _apply_reverse(r, i + 1, j, rt, rl, route_of, pos_of, b1)
-                    return -delta
                 if skip == 0:
                     _apply_reverse(r, i + 1, j, rt, rl, route_of, pos_of, b1)
                     return -delta
@@ -399,9 +381,6 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, fl
                 yp = rt[r, j - 1]
                 delta = leg(d, xp, yp) + leg(d, x, y) - leg(d, xp, x) - leg(d, yp, y)
                 if delta < -EPS:
-                    if tw is None:
-                        _apply_reverse(r, i, j - 1, rt, rl, route_of, pos_of, b1)
-                        return -delta
                     if skip == 0:
                         _apply_reverse(r, i, j - 1, rt, rl, route_of, pos_of, b1)
                         return -delta
@@ -425,9 +404,6 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t, n_a, fl
                 la_ = a1 if ra else a2
                 delta = base + leg(d, v, f) + leg(d, la_, w)
                 if delta < -EPS:
-                    if tw is None:
-                        _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1)
-                        return -delta
                     if skip == 0:
                         _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1)
                         return -delta
@@ -490,20 +466,22 @@ def descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, tw, rc, n_t,
                 rv = route_of[v] if v < n_t else v - n_t
                 if lastmod[ru] < since and lastmod[rv] < since:
                     continue
-                # with clocks, the pair's first improving move that keeps both routes on time
-                # (one call site: _try_pair is inlined here)
-                skip = 0
-                while True:
-                    if tw is not None:
+                if tw is None:
+                    g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a,
+                                  flags, max_seg, b1, b2, 0)
+                else:
+                    # the pair's first improving move that keeps both routes on time (numba
+                    # prunes one branch by the type of tw before it inlines _try_pair, so each
+                    # variant has one copy: without clocks, today's code)
+                    skip = 0
+                    while True:
                         _save(rt, rl, ru, rv, s1, s2)
-                    g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, tw, n_t,
-                                  n_a, flags, max_seg, b1, b2, skip)
-                    if tw is None:
-                        break
-                    if g == 0.0 or _on_time_or_back(d, rt, rl, route_of, pos_of, ru, rv, s1,
-                                                    s2, tw, rc, n_t, n_a):
-                        break
-                    skip += 1
+                        g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t,
+                                      n_a, flags, max_seg, b1, b2, skip)
+                        if g == 0.0 or _on_time_or_back(d, rt, rl, route_of, pos_of, ru, rv,
+                                                        s1, s2, tw, rc, n_t, n_a):
+                            break
+                        skip += 1
                 if g > 0.0:
                     if loads:
                         reload_route(pre, dem, rt, rl, ru)
