@@ -131,6 +131,19 @@ def test_a_n32_k5_is_solved_near_its_published_optimum() -> None:
     assert res.cost <= 1.10 * 784.0  # a loose guard against a broken search, not a target
 
 
+def test_a_gehring_homberger_vrptw_is_solved_near_its_best_known_cost() -> None:
+    """C1_2_1 (200 customers, capacity 200, windows, service times 90, 50 vehicles; best known
+    2698.6 on distances truncated to one decimal): feasible on the exact distances, at most
+    10% above (0.22% with 20 routes in 1.1-3.8 s when this was written); the gap is printed."""
+    inst = read_instance(DATA / "C1_2_1.txt")
+    res = solve(inst, "clustered-ls", seed=0)
+    assert res.solution is not None and evaluate(inst, res.solution).feasible
+    assert res.cost is not None
+    print(f"C1_2_1: {res.cost:.1f}, {res.cost / 2698.6 - 1:+.2%} against 2698.6, "
+          f"{res.runtime_s:.1f} s")
+    assert res.cost <= 1.10 * 2698.6  # a loose guard against a broken search, not a target
+
+
 def test_no_route_set_that_keeps_the_loads_is_no_solution() -> None:
     """Demands 2, 2, 2 and two capacities of 3 pass every necessary check but pack into no
     route set: ``no_solution``, never an overloaded route."""
