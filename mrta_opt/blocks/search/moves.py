@@ -4,8 +4,12 @@ Moves are tried only between a task ``u`` and the ``k`` nodes nearest to it (tas
 starts so that empty routes can be entered:
 :func:`~mrta_opt.blocks.search.neighbours.neighbour_lists`), which keeps a sweep near-linear in
 ``N_t``; HGS-style timestamps skip a pair whose two routes have not changed since it was last
-tried, and a task with no such pair is passed over at one look (its dirty flag). The cap ``L_t``
-is checked before any move is scored. Legs are read by :func:`~mrta_opt.blocks.search.legs.leg`
+tried, and a task with no such pair is passed over at one look (its dirty flag). The cap
+``L_t`` and, on a fleet instance, each robot's own cap, loads and skills
+(:mod:`~mrta_opt.blocks.search.limits`, ``O(dimensions)`` per move) are checked before any move
+is scored; with time fields an improving move is applied, its two routes' clocks checked
+(``O(route length)``, only for the moves that gain) and the move undone if one is late, the
+pair's next improving move tried instead. Legs are read by :func:`~mrta_opt.blocks.search.legs.leg`
 (a node matrix, or computed from coordinates).
 
 Moves (each can be switched off, for the ablation in ``benchmarks/ablate_improve.py``):
@@ -30,8 +34,10 @@ off** (:func:`~mrta_opt.blocks.search.localsearch.search_flags`): ``two_opt``,
 from __future__ import annotations
 
 import numba
+import numpy as np
 
 from mrta_opt.blocks.search.legs import leg, route_node
+from mrta_opt.blocks.search.limits import fits, on_time, reload_route
 
 __all__ = ["EPS", "MOVES", "descend", "index_routes", "store_route"]
 
@@ -179,8 +185,42 @@ def _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1):
 
 
 @numba.njit(cache=True)
-def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, b1, b2):
-    """Apply the first improving move between task ``u`` and node ``v``; return its gain."""
+def _save(rt, rl, ru, rv, s1, s2):
+    # routes ru and rv as they are, length first, to put back after a move that is late
+    s1[0] = rl[ru]
+    for i in range(rl[ru]):
+        s1[i + 1] = rt[ru, i]
+    s2[0] = rl[rv]
+    for i in range(rl[rv]):
+        s2[i + 1] = rt[rv, i]
+
+
+@numba.njit(cache=True)
+def _on_time_or_back(d, rt, rl, route_of, pos_of, ru, rv, s1, s2, tw, rc, n_t, n_a):
+    """Whether routes ``ru`` and ``rv`` keep their clocks after a move; if not, they are put
+    back as :func:`_save` kept them (``ru``'s from ``s1``, ``rv``'s from ``s2``)."""
+    if on_time(d, rt[ru], rl[ru], ru, tw, rc, n_t, n_a) and (
+            rv == ru or on_time(d, rt[rv], rl[rv], rv, tw, rc, n_t, n_a)):
+        return True
+    store_route(ru, s1[1:], s1[0], rt, rl, route_of, pos_of)
+    if rv != ru:
+        store_route(rv, s2[1:], s2[0], rt, rl, route_of, pos_of)
+    return False
+
+
+# inlined into descend, its one caller: as a call, its array arguments (the limits' too)
+# cost a third of the search's time (benchmarks/bench_fleet_speed.py)
+@numba.njit(cache=True, inline="always")
+def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a, flags, max_seg, b1,
+              b2, skip):
+    """Apply the first improving move between task ``u`` and node ``v``; return its gain.
+
+    ``cap`` is the shared task cap, ``pre`` and ``lim`` the routes' prefix loads and the
+    robots' limits (:mod:`~mrta_opt.blocks.search.limits`: own caps, loads, skills; no
+    dimension without fleet fields). The first ``skip`` improving moves are passed over (the
+    caller undid them: they made a route late; 0 without clocks).
+    """
+    loads = lim.shape[1] > 0
     ru = route_of[u]
     iu = pos_of[u]
     if v < n_t:
@@ -213,6 +253,8 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                     continue
                 if rl[rv] - lb + la > cap or rl[ru] - la + lb > cap:
                     continue
+                if loads and not fits(pre, lim, rl, ru, iu, iu + la, rv, iv + 1, iv + 1 + lb):
+                    continue
                 nb = route_node(rt, rl, rv, iv + 1 + lb, n_t, n_a)
                 if lb == 0:
                     old = leg(d, pa, a1) + leg(d, a2, na) + leg(d, v, nb)
@@ -222,9 +264,11 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                         la_ = a1 if ra else a2
                         delta = base + leg(d, v, f) + leg(d, la_, nb) - old
                         if delta < -EPS:
-                            _apply_exchange(ru, iu, la, ra, rv, iv, 0, 0, rt, rl, route_of,
-                                            pos_of, b1, b2)
-                            return -delta
+                            if skip == 0:
+                                _apply_exchange(ru, iu, la, ra, rv, iv, 0, 0, rt, rl, route_of,
+                                                pos_of, b1, b2)
+                                return -delta
+                            skip -= 1
                 else:
                     bb1 = rt[rv, iv + 1]
                     bb2 = rt[rv, iv + lb]
@@ -238,9 +282,11 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                             lg = bb1 if rb else bb2
                             delta = leg(d, pa, g) + leg(d, lg, na) + ins_a - old
                             if delta < -EPS:
-                                _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl,
-                                                route_of, pos_of, b1, b2)
-                                return -delta
+                                if skip == 0:
+                                    _apply_exchange(ru, iu, la, ra, rv, iv, lb, rb, rt, rl,
+                                                    route_of, pos_of, b1, b2)
+                                    return -delta
+                                skip -= 1
         if flags[4]:
             # tails: (cu, cv) = (iu-1, iv) joins v -> u; (iu, iv-1) joins u -> v
             for variant in range(2):
@@ -257,6 +303,8 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                 if len_tu == 0 and len_tv == 0:
                     continue
                 if cu + 1 + len_tv > cap or cv + 1 + len_tu > cap:
+                    continue
+                if loads and not fits(pre, lim, rl, ru, cu + 1, rl[ru], rv, cv + 1, rl[rv]):
                     continue
                 hu = route_node(rt, rl, ru, cu, n_t, n_a)
                 hv = route_node(rt, rl, rv, cv, n_t, n_a)
@@ -280,12 +328,15 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                     new_u = leg(d, hu, eu)
                 delta = new_u + new_v - old
                 if delta < -EPS:
-                    _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
-                    return -delta
+                    if skip == 0:
+                        _apply_tails(ru, cu, rv, cv, rt, rl, route_of, pos_of, b1, b2)
+                        return -delta
+                    skip -= 1
         if flags[7] and iv >= 0:
             # ru = ru[:iu+1] + reversed(rv[:iv+1]); rv = reversed(ru[iu+1:]) + rv[iv+1:]
             len_tu = rl[ru] - iu - 1
-            if iu + iv + 2 <= cap and len_tu + rl[rv] - iv - 1 <= cap:
+            if (iu + iv + 2 <= cap and len_tu + rl[rv] - iv - 1 <= cap
+                    and (not loads or fits(pre, lim, rl, ru, iu + 1, rl[ru], rv, 0, iv + 1))):
                 eu = n_t + n_a + ru
                 sv0 = n_t + rv
                 fv = rt[rv, 0]
@@ -302,8 +353,10 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                     new += leg(d, sv0, sv)
                 delta = new - old
                 if delta < -EPS:
-                    _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
-                    return -delta
+                    if skip == 0:
+                        _apply_heads(ru, iu, rv, iv, rt, rl, route_of, pos_of, b1, b2)
+                        return -delta
+                    skip -= 1
         return 0.0
     # same route
     r = ru
@@ -318,16 +371,20 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
             # reverse i+1..j: x-y and xn-yn become adjacent
             delta = leg(d, x, y) + leg(d, xn, yn) - leg(d, x, xn) - leg(d, y, yn)
             if delta < -EPS:
-                _apply_reverse(r, i + 1, j, rt, rl, route_of, pos_of, b1)
-                return -delta
+                if skip == 0:
+                    _apply_reverse(r, i + 1, j, rt, rl, route_of, pos_of, b1)
+                    return -delta
+                skip -= 1
             if i >= 0:
                 # reverse i..j-1: x and y become adjacent the other way round
                 xp = route_node(rt, rl, r, i - 1, n_t, n_a)
                 yp = rt[r, j - 1]
                 delta = leg(d, xp, yp) + leg(d, x, y) - leg(d, xp, x) - leg(d, yp, y)
                 if delta < -EPS:
-                    _apply_reverse(r, i, j - 1, rt, rl, route_of, pos_of, b1)
-                    return -delta
+                    if skip == 0:
+                        _apply_reverse(r, i, j - 1, rt, rl, route_of, pos_of, b1)
+                        return -delta
+                    skip -= 1
     if flags[6]:
         for la in range(1, max_seg + 1):
             if iu + la > rl[r]:
@@ -347,8 +404,10 @@ def _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, 
                 la_ = a1 if ra else a2
                 delta = base + leg(d, v, f) + leg(d, la_, w)
                 if delta < -EPS:
-                    _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1)
-                    return -delta
+                    if skip == 0:
+                        _apply_move_within(r, iu, la, ra, iv, rt, rl, route_of, pos_of, b1)
+                        return -delta
+                    skip -= 1
     return 0.0
 
 
@@ -367,16 +426,25 @@ def _mark_route(r, rt, rl, n_t, rev_ptr, rev_idx, dirty):
 
 
 @numba.njit(cache=True)
-def descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, order,
-             lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked):
+def descend(d, neigh, rt, rl, route_of, pos_of, cap, pre, dem, lim, tw, rc, n_t, n_a, flags,
+            max_seg, order, lastmod, lasttest, clock, b1, b2, rev_ptr, rev_idx, dirty, marked):
     """First-improvement descent to a local optimum; returns the total gain and move count.
 
     A pair is tried when one of its two routes changed since its task was last visited
     (``lastmod`` against ``lasttest``). ``dirty`` marks the tasks with such a pair, so a sweep
     passes over the others at the cost of one look each: the routes changed since the last
     descent (``lastmod`` after ``marked``) are marked first, then every route a move changes.
-    The same pairs are tried in the same order as by looking at every pair.
+    The same pairs are tried in the same order as by looking at every pair. ``pre``, ``dem``
+    and ``lim``: the loads of :mod:`~mrta_opt.blocks.search.limits`, the prefix loads kept up
+    to date after every move; ``tw``, ``rc``: its clocks (``None`` without time fields: a
+    compiled variant of its own, without any clock code), with which a move that makes a route
+    late is undone and the pair's next improving move tried.
     """
+    loads = lim.shape[1] > 0
+    # the two routes before a move, to undo one that makes a route late (clocks only)
+    width = 0 if tw is None else rt.shape[1] + 1
+    s1 = np.empty(width, dtype=np.int64)
+    s2 = np.empty(width, dtype=np.int64)
     for r in range(n_a):
         if lastmod[r] > marked[0]:
             _mark_route(r, rt, rl, n_t, rev_ptr, rev_idx, dirty)
@@ -398,9 +466,27 @@ def descend(d, neigh, rt, rl, route_of, pos_of, cap, n_t, n_a, flags, max_seg, o
                 rv = route_of[v] if v < n_t else v - n_t
                 if lastmod[ru] < since and lastmod[rv] < since:
                     continue
-                g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, n_t, n_a, flags,
-                              max_seg, b1, b2)
+                if tw is None:
+                    g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t, n_a,
+                                  flags, max_seg, b1, b2, 0)
+                else:
+                    # the pair's first improving move that keeps both routes on time (numba
+                    # prunes one branch by the type of tw before it inlines _try_pair, so each
+                    # variant has one copy: without clocks, today's code)
+                    skip = 0
+                    while True:
+                        _save(rt, rl, ru, rv, s1, s2)
+                        g = _try_pair(u, v, d, rt, rl, route_of, pos_of, cap, pre, lim, n_t,
+                                      n_a, flags, max_seg, b1, b2, skip)
+                        if g == 0.0 or _on_time_or_back(d, rt, rl, route_of, pos_of, ru, rv,
+                                                        s1, s2, tw, rc, n_t, n_a):
+                            break
+                        skip += 1
                 if g > 0.0:
+                    if loads:
+                        reload_route(pre, dem, rt, rl, ru)
+                        if rv != ru:
+                            reload_route(pre, dem, rt, rl, rv)
                     gain += g
                     n_moves += 1
                     clock[0] += 1
