@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from mrta_opt import lower_bound, solve, uniform
+from mrta_opt import Instance, lower_bound, solve, uniform
 
 
 def _ls_dense() -> None:
@@ -33,6 +33,22 @@ def _ls_lazy() -> None:
     inst = uniform(30, 3, seed=1)
     improve_routes(inst, nearest_routes(inst), np.random.default_rng(0),
                    LSParams(ils_iterations=20), legs="lazy")
+
+
+def _ls_fleet(task_fields: dict[str, list[object]]) -> None:
+    inst = uniform(12, 3, seed=1)
+    solve(Instance(inst.robots, inst.tasks, task_fields=task_fields,
+                   robot_fields={"capacity": [6, 6, 6]}), "clustered-ls", seed=0,
+          ils_iterations=20)
+
+
+def _ls_loads() -> None:
+    _ls_fleet({"demand": [1] * 12})
+
+
+def _ls_clock() -> None:
+    _ls_fleet({"demand": [1] * 12, "service_time": [1.0] * 12,
+               "time_window": [[0, 5000]] * 12})
 
 
 def _minmax() -> None:
@@ -62,15 +78,22 @@ def _exact() -> None:
     lower_bound(uniform(40, 4, seed=1))
 
 
-#: The parts, heaviest first; part ``k`` of ``n`` runs every ``n``-th from ``k``. The first two
-#: are about the same work (compile times measured on a cold cache).
-PARTS: tuple[Callable[[], None], ...] = (_ls_dense, _ls_lazy, _ga, _minmax, _auctions, _exact)
+#: The warm-ups with the seconds each compiles on a cold cache (measured, one process, load 2;
+#: benchmarks/runs/tests/README.md), for the split into parts.
+PARTS: tuple[tuple[float, Callable[[], None]], ...] = (
+    (47, _ls_clock), (34, _ls_dense), (19, _ls_lazy), (12, _auctions), (11, _ga),
+    (7, _ls_loads), (5, _minmax), (4, _exact))
 
 
 def part(k: int, n: int) -> None:
-    """Run the warm-ups ``k, k + n, k + 2n, ...`` of :data:`PARTS`."""
-    for warm in PARTS[k::n]:
-        warm()
+    """Run the warm-ups of part ``k`` of ``n``: the longest first, each to the part with the
+    least work so far, so the parts take about as long as each other."""
+    work = [0.0] * n
+    for seconds, warm in sorted(PARTS, key=lambda p: -p[0]):
+        least = work.index(min(work))
+        work[least] += seconds
+        if least == k:
+            warm()
 
 
 if __name__ == "__main__":
