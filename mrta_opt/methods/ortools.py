@@ -7,14 +7,25 @@ integers for OR-Tools, and the reported cost is recomputed from the coordinates 
 independent check. Because the search stops on wall-clock time, two runs with the same seed can
 differ; pass ``solution_limit`` for a reproducible run.
 
-Of the fleet fields (docs/PROBLEM.md, "Fleets") it honours the loads, the skills and the
+It honours every fleet field (docs/PROBLEM.md, "Fleets"). The loads, the skills and the
 per-robot caps (:func:`_add_fleet`): one capacity dimension per dimension of ``demand``, the
-allowed vehicles of each task, and the counting dimension with each robot's own cap. Time
-fields and end points it refuses, for now.
+allowed vehicles of each task, and the counting dimension with each robot's own cap. The end
+points: one end node per robot, its arcs priced as the route's closing leg. The clock
+(:func:`_add_clock`): a time dimension whose transit from a node is the leg's cost over the
+vehicle's speed plus the node's service time (one transit matrix per speed), the windows as
+the tasks' cumul ranges, the shift as the start's fixed cumul and the end's upper bound, and
+slack for waiting; under a makespan objective that dimension's global span is the makespan
+(the latest finish). OR-Tools counts in integers: times are multiplied by a power of two
+(:func:`_clock_factor`: the horizon gets at most :data:`TIME_STEPS` steps, about ``1e-12`` of
+it each) and rounded against the routes (transits, window opens and shift starts up, window
+closes and shift ends down), so a schedule the rounded model accepts is one the check accepts.
+The check (:func:`~mrta_opt.core.solution.evaluate`, in floats) has the last word anyway: routes
+it refuses are never reported (``no_solution``, with its reason in ``refused_by_check``).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -28,7 +39,7 @@ from mrta_opt.core.fleet import FLEET_FIELDS, TOLERANCE
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.options import Options, option
 from mrta_opt.core.result import Info, Result
-from mrta_opt.core.solution import Solution
+from mrta_opt.core.solution import Solution, evaluate
 from mrta_opt.core.status import from_ortools_routing
 from mrta_opt.core.validate import Flag, OrNone, Whole
 from mrta_opt.methods.spec import MethodSpec
@@ -56,22 +67,37 @@ def _scale_for(d_max: float, n: int) -> float:
     return min(max(SCALE, MIN_STEPS / d_max), MAX_TOTAL / ((n + 1) * d_max))
 
 
-def _scaled_matrix(instance: Instance) -> tuple[list[list[int]], list[int], list[int]]:
+def _float_matrix(instance: Instance) -> tuple[np.ndarray, list[int], list[int]]:
+    """Every arc's cost in the routing model's node numbering, with each vehicle's start and
+    end node. Nodes: the tasks, one start per robot, then the ends: the starts themselves
+    when routes return, one shared dummy end for open routes (every arc into it costs 0), or,
+    with ``end`` points, one end node per robot (the arc from a task into it is that robot's
+    closing leg, from its own start 0: a robot without tasks does not move)."""
     n_t, n_a = instance.n_tasks, instance.n_robots
-    n = n_t + n_a + (0 if instance.return_to_start else 1)
+    docks = instance.robot_fields.end is not None
+    n = n_t + n_a + (n_a if docks else 0 if instance.return_to_start else 1)
     d = np.zeros((n, n))
     d[:n_t, :n_t] = instance.task_task
     d[n_t:n_t + n_a, :n_t] = instance.robot_task
+    starts = list(range(n_t, n_t + n_a))
+    if docks:
+        for i in range(n_a):
+            d[:n_t, n_t + n_a + i] = instance.closing_costs(i, np.arange(n_t))
+        return d, starts, list(range(n_t + n_a, n))
     if instance.return_to_start:
         d[:n_t, n_t:n_t + n_a] = instance.task_robot  # the way back, in its own direction
     # open routes: every arc into the dummy end (last node) costs 0, so it stays zero
     # a robot start is never entered from another node except as its own route end
-    scaled = np.rint(d * _scale_for(float(d.max(initial=0.0)), n))
-    if scaled.max(initial=0.0) * (n + 1) >= 2.0**62:
+    return d, starts, starts if instance.return_to_start else [n - 1] * n_a
+
+
+def _integers(d: np.ndarray, factor: float) -> list[list[int]]:
+    """``d`` times ``factor``, rounded to int64 for OR-Tools."""
+    scaled = np.rint(d * factor)
+    if scaled.max(initial=0.0) * (len(d) + 1) >= 2.0**62:
         raise InputError("tasks", "coordinates are too large for OR-Tools' integer costs")
-    starts = list(range(n_t, n_t + n_a))
-    ends = starts if instance.return_to_start else [n - 1] * n_a
-    return scaled.astype(np.int64).tolist(), starts, ends
+    out: list[list[int]] = scaled.astype(np.int64).tolist()
+    return out
 
 
 #: Under ``objective: makespan``, the span's weight over the arc costs: the longest route
@@ -80,9 +106,13 @@ SPAN_WEIGHT = 100
 
 
 def _set_objective(instance: Instance, routing: Any, matrix: list[list[int]],
-                   transit: int) -> None:
-    """The arc costs (``sum``), or with the global span cost of a route-length dimension: the
-    longest route (every route's length starts at 0, so the span is the makespan)."""
+                   transit: int, span_of: str | None = None) -> None:
+    """The arc costs (``sum``), or with the global span cost of a dimension: the longest route
+    (a route-length dimension: every route's length starts at 0, so the span is the
+    makespan), or ``span_of``, the time dimension (the latest finish, the shifts' earliest
+    start being its 0), whose steps are the arc costs' own (:func:`_clock_factor`). A robot
+    without tasks ends where it starts, at its shift start: with shifts that start apart the
+    span then only guides the search (the reported cost is the check's)."""
     if instance.objective == "sum":
         routing.SetArcCostEvaluatorOfAllVehicles(transit)
         return
@@ -94,14 +124,15 @@ def _set_objective(instance: Instance, routing: Any, matrix: list[list[int]],
         arcs = routing.RegisterTransitMatrix([[100 * v for v in row] for row in matrix])
         span = max(1, round(100 * instance.makespan_weight))
     routing.SetArcCostEvaluatorOfAllVehicles(arcs)
-    longest = sum(max(row) for row in matrix)  # no route is longer than this
-    routing.AddDimension(transit, 0, longest, True, "length")
-    routing.GetDimensionOrDie("length").SetGlobalSpanCostCoefficient(span)
+    if span_of is None:
+        longest = sum(max(row) for row in matrix)  # no route is longer than this
+        routing.AddDimension(transit, 0, longest, True, "length")
+        span_of = "length"
+    routing.GetDimensionOrDie(span_of).SetGlobalSpanCostCoefficient(span)
 
 
 #: The fleet fields the model states (the spec's ``honours``).
-HONOURS = ("demand", "capacity", "skills", "max_tasks")
-assert set(HONOURS) <= set(FLEET_FIELDS)
+HONOURS = FLEET_FIELDS
 #: Scaled loads stay below this, so a route's load sum stays far inside int64.
 MAX_LOAD = 2.0**50
 
@@ -148,6 +179,94 @@ def _add_fleet(instance: Instance, manager: Any, routing: Any, n_nodes: int) -> 
                                             "tasks")
 
 
+#: The clock's horizon gets at most this many integer steps (and at least half as many, unless
+#: the arc costs' head room binds): a step is about 1e-12 of the horizon, far inside the
+#: check's 1e-9 relative tolerance, and a route's time stays far inside int64.
+TIME_STEPS = 2.0**40
+
+
+@dataclass(frozen=True)
+class _Clock:
+    """The clock in OR-Tools' integers: ``factor`` steps per time unit (a power of two, so
+    whole times stay exact), time counted from ``origin`` (the earliest shift start, so every
+    cumul is >= 0), and ``horizon`` steps that no schedule of the instance exceeds."""
+
+    factor: float
+    origin: float
+    horizon: int
+
+    def up(self, t: float) -> int:
+        """``t`` in steps, rounded up (a time no earlier than ``t``)."""
+        return max(0, math.ceil((t - self.origin) * self.factor))
+
+    def down(self, t: float) -> int:
+        """``t`` in steps, rounded down (a limit no later than ``t``); the horizon if later."""
+        if not math.isfinite(t) or (t - self.origin) * self.factor >= self.horizon:
+            return self.horizon
+        return math.floor((t - self.origin) * self.factor)
+
+
+def _clock_factor(instance: Instance, d: np.ndarray) -> _Clock:
+    """The integer clock of an instance with time fields, ``d`` its arcs' costs.
+
+    Every schedule ends by the bound ``max(latest shift start, latest window open) + every
+    service time + (N_t + 1) * longest arc / slowest speed`` (each service starts at the
+    latest of its arrival and its window's open). The factor is the largest power of two that
+    gives that bound at most :data:`TIME_STEPS` steps and keeps the arc costs' totals below
+    :data:`MAX_TOTAL` at the same factor (the costs use it too, so that the span and the arcs
+    of ``sum+makespan`` are in one unit)."""
+    fleet = instance.fleet
+    n_t = instance.n_tasks
+    origin = float(fleet.shift_start.min(initial=0.0))
+    opens = fleet.early[np.isfinite(fleet.early)]
+    latest = max(float(fleet.shift_start.max(initial=0.0)), float(opens.max(initial=-math.inf)))
+    d_max = float(d.max(initial=0.0))
+    bound = (latest - origin + float(fleet.service.sum())
+             + (n_t + 1) * d_max / float(fleet.speed.min(initial=1.0)))
+    room = TIME_STEPS / max(bound, 1e-300)
+    if d_max > 0:
+        room = min(room, MAX_TOTAL / ((len(d) + 1) * d_max))
+    factor = float(2.0 ** math.floor(math.log2(room)))
+    # the rounding up of each transit adds at most a step per leg to the integer schedule
+    return _Clock(factor, origin, math.ceil(bound * factor) + n_t + 2)
+
+
+def _add_clock(instance: Instance, manager: Any, routing: Any, d: np.ndarray,
+               clock: _Clock) -> str:
+    """The time dimension (see the module docstring); returns its name.
+
+    Its rounding is against the routes: the integer service start of each task is no earlier
+    than the true one (by induction over the route: transits, window opens and the shift
+    start rounded up), and it must be at most the window's close and the finish at most the
+    shift end, both rounded down. A window narrower than one step keeps its close as its
+    open (the float check then decides)."""
+    fleet = instance.fleet
+    n_t, n_a = instance.n_tasks, instance.n_robots
+    service = np.zeros(len(d))
+    service[:n_t] = fleet.service
+    f = clock.factor
+    by_speed: dict[float, int] = {}
+    for sp in map(float, fleet.speed):
+        if sp not in by_speed:
+            steps = np.ceil(d / sp * f + service[:, None] * f)
+            np.fill_diagonal(steps, 0.0)
+            by_speed[sp] = routing.RegisterTransitMatrix(steps.astype(np.int64).tolist())
+    transits = [by_speed[float(sp)] for sp in fleet.speed]
+    routing.AddDimensionWithVehicleTransits(transits, clock.horizon, clock.horizon, False, "time")
+    time = routing.GetDimensionOrDie("time")
+    for t in range(n_t):
+        early, late = float(fleet.early[t]), float(fleet.late[t])
+        if math.isfinite(early) or math.isfinite(late):
+            lo = clock.up(early) if math.isfinite(early) else 0
+            hi = clock.down(late)
+            time.CumulVar(manager.NodeToIndex(t)).SetRange(min(lo, hi) if hi >= 0 else lo, hi)
+    for v in range(n_a):
+        leave = clock.up(float(fleet.shift_start[v]))
+        time.CumulVar(routing.Start(v)).SetRange(leave, leave)
+        time.CumulVar(routing.End(v)).SetMax(max(clock.down(float(fleet.shift_end[v])), leave))
+    return "time"
+
+
 @dataclass(frozen=True)
 class OrtoolsOptions(Options):
     """Options of ``ortools``."""
@@ -169,11 +288,18 @@ class OrtoolsInfo(Info):
         The search's time limit, seconds.
     scaled_objective
         OR-Tools' objective in its integer units, or ``None`` without a solution.
+    time_step
+        With time fields: the integer clock's step in time units (``None`` without).
+    refused_by_check
+        The check's reason when it refused the routes OR-Tools' integer model accepted (they
+        are then not reported), else ``None``.
     """
 
     ortools_status: str
     time_limit_s: float
     scaled_objective: int | None
+    time_step: float | None = None
+    refused_by_check: str | None = None
 
 
 #: The statuses OR-Tools ends with when its time limit stopped the search (guided local search
@@ -195,11 +321,15 @@ def _run(instance: Instance, budget: Budget, opts: OrtoolsOptions,
 
     t0 = time.perf_counter()
     n_t, n_a = instance.n_tasks, instance.n_robots
-    matrix, starts, ends = _scaled_matrix(instance)
+    d, starts, ends = _float_matrix(instance)
+    clock = _clock_factor(instance, d) if instance.has_time_fields else None
+    matrix = _integers(d, clock.factor if clock else _scale_for(float(d.max(initial=0.0)),
+                                                                len(d)))
     manager = pywrapcp.RoutingIndexManager(len(matrix), n_a, starts, ends)
     routing = pywrapcp.RoutingModel(manager)
     transit = routing.RegisterTransitMatrix(matrix)
-    _set_objective(instance, routing, matrix, transit)
+    span_of = _add_clock(instance, manager, routing, d, clock) if clock else None
+    _set_objective(instance, routing, matrix, transit, span_of)
     if instance.fields_used:
         _add_fleet(instance, manager, routing, len(matrix))
     elif instance.max_tasks_per_robot is not None:
@@ -228,7 +358,10 @@ def _run(instance: Instance, budget: Budget, opts: OrtoolsOptions,
         # routes are given as routing indices, not as node numbers
         initial = routing.ReadAssignmentFromRoutes(
             [[manager.NodeToIndex(t) for t in r] for r in warm_start.routes], True)
-        assignment = routing.SolveFromAssignmentWithParameters(initial, params)
+        # None when the integer model refuses the routes (a schedule that fits only within
+        # the check's tolerance): the search then starts from its own first solution
+        assignment = (routing.SolveFromAssignmentWithParameters(initial, params)
+                      if initial is not None else routing.SolveWithParameters(params))
     else:
         assignment = routing.SolveWithParameters(params)
     status_name = routing_enums_pb2.RoutingSearchStatus.Value.Name(routing.status())
@@ -244,6 +377,12 @@ def _run(instance: Instance, budget: Budget, opts: OrtoolsOptions,
                 idx = assignment.Value(routing.NextVar(idx))
             routes.append(route)
         solution = Solution(routes)
+    refused = None
+    if solution is not None and instance.fields_used:
+        # the integer model is rounded against the routes, but the check in floats decides
+        ev = evaluate(instance, solution)
+        if not ev.feasible:
+            refused, solution = ev.reason, None
     status = from_ortools_routing(status_name, solution is not None)
     return Result(
         "ortools",
@@ -252,7 +391,9 @@ def _run(instance: Instance, budget: Budget, opts: OrtoolsOptions,
         runtime_s=time.perf_counter() - t0,
         seed=budget.seed,
         info=OrtoolsInfo(ortools_status=status_name, time_limit_s=limit,
-                         scaled_objective=assignment.ObjectiveValue() if assignment else None),
+                         scaled_objective=assignment.ObjectiveValue() if assignment else None,
+                         time_step=1.0 / clock.factor if clock else None,
+                         refused_by_check=refused),
         stop_reason=("interrupted" if interrupt.requested()
                      else "time_limit" if status_name in _TIMED_OUT else None),
     )
