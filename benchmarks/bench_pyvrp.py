@@ -175,9 +175,7 @@ def summarize(paths: list[str], by: tuple[str, ...] = GROUPS, per_instance: bool
     With ``per_instance``, the runs of one instance (size, layout, seed and budget) count once,
     as their geometric mean ratio, so the interval is about instances (those a new seed would
     draw) rather than about repeated runs of the same few; the count column is then
-    ``instances``."""
-    from scipy.stats import t as student
-
+    ``instances`` (the table is :func:`ratio_table`'s)."""
     bad = [g for g in by if g not in GROUPS]
     if bad or not by:
         raise ValueError(f"by is {by!r}; expected names from {list(GROUPS)}")
@@ -200,10 +198,22 @@ def summarize(paths: list[str], by: tuple[str, ...] = GROUPS, per_instance: bool
     rows = {key: [float(np.exp(np.log(r).mean())) for r in units.values()]
             for key, units in groups.items()}
     head = {"size": "size", "layout": "layout", "budget": "budget_s"}
-    count = "instances" if per_instance else "runs"
-    out = ["| " + " | ".join(head[g] for g in by) + f" | {count} | ahead | tied | behind | "
+    return ratio_table(rows, [head[g] for g in by], "instances" if per_instance else "runs")
+
+
+def ratio_table(rows: dict[tuple[Any, ...], list[float]], head: list[str],
+                count: str = "runs") -> str:
+    """The summary table of ratios (below 1: the first method is ahead), one line per group
+    key (its cells under ``head``): how many ratios, ahead, tied (within 5e-5 of 1) and
+    behind, the geometric mean with its 95% interval (Student's t on the log ratios; ``-`` for
+    a single ratio), the worst, and the verdict (``ahead`` when the interval lies below 1,
+    ``behind`` when above, else ``level``). :func:`summarize`'s table, and
+    bench_suites.py's."""
+    from scipy.stats import t as student
+
+    out = ["| " + " | ".join(head) + f" | {count} | ahead | tied | behind | "
            "geo-mean ratio | 95% interval | worst | verdict |",
-           "|---" * (len(by) + 8) + "|"]
+           "|---" * (len(head) + 8) + "|"]
     for key, ratios in sorted(rows.items()):
         r = np.array(ratios)
         logs = np.log(r)

@@ -2,7 +2,8 @@
 
 Nodes are the tasks, one start node per robot and, for open routes, one shared dummy end that
 every node reaches at zero cost. The cap ``L_t`` is a counting dimension. The search is
-PATH_CHEAPEST_ARC then GUIDED_LOCAL_SEARCH under a time limit; distances are scaled to
+PATH_CHEAPEST_ARC (LOCAL_CHEAPEST_INSERTION with time fields) then GUIDED_LOCAL_SEARCH under a
+time limit; distances are scaled to
 integers for OR-Tools, and the reported cost is recomputed from the coordinates by the
 independent check. Because the search stops on wall-clock time, two runs with the same seed can
 differ; pass ``solution_limit`` for a reproducible run.
@@ -338,7 +339,11 @@ def _run(instance: Instance, budget: Budget, opts: OrtoolsOptions,
         routing.AddDimensionWithVehicleCapacity(count, 0, [instance.cap] * n_a, True, "tasks")
 
     params = pywrapcp.DefaultRoutingSearchParameters()
-    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    first = routing_enums_pb2.FirstSolutionStrategy
+    # with a clock, PATH_CHEAPEST_ARC found no first solution of Solomon's R101 and RC101 in
+    # 5 s (ROUTING_FAIL_TIMEOUT); LOCAL_CHEAPEST_INSERTION found one of each within 1 s
+    params.first_solution_strategy = (first.LOCAL_CHEAPEST_INSERTION if clock
+                                      else first.PATH_CHEAPEST_ARC)
     params.local_search_metaheuristic = (
         routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     )
