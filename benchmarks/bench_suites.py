@@ -1,0 +1,216 @@
+"""The field's suites side by side: clustered-ls, PyVRP and OR-Tools at equal wall time on
+CVRPLIB X, XML100, Solomon and Gehring-Homberger files (issue 25, item 4).
+
+Instances: the public files under ``benchmarks/data/<suite>/`` (sources, published costs and
+their kind in ``benchmarks/data/README.md``; the costs in each suite's ``published.csv``), read
+by ``mrta_opt.read_instance`` with the file's own fleet (CVRPLIB's unlimited: one robot per
+customer at the depot; Solomon's ``NUMBER`` vehicles, its depot window as the shift) and its
+own cost convention (VRPLIB ``EUC_2D`` rounds each leg, as CVRPLIB's published costs do;
+Solomon and Homberger legs are unrounded straight lines, as the distance-minimising best known
+costs of ``solomon/published.csv`` are).
+
+For each instance and budget the three run one after the other on the same instance, so load
+on a shared machine falls on all alike: ``clustered-ls`` (anytime, ``time_limit = budget``; an
+instance using a fleet field it does not honour is a row saying so, and the script runs it
+as soon as its spec honours them), PyVRP (hybrid genetic search, ``MaxRuntime`` of the budget
+less its model building; the instance as a :class:`pyvrp.ProblemData` of integer costs and
+times, ``--scale`` units per unit, its routes priced and checked by ``mrta_opt.evaluate`` in
+floats, so a PyVRP route the rounding let through is flagged ``infeasible``) and ``ortools``
+(``time_limit = budget``). Every cost is ``mrta_opt.evaluate``'s; the gap is ``100 (cost -
+published) / published``; ``bound`` is ``mrta_opt.lower_bound`` (a certified bound) where the
+instance's fields and size allow it (today it refuses every fleet field, so the column says
+which it refused).
+
+Run: ``python benchmarks/bench_suites.py [--suites cvrplib,solomon] [--budgets 1,10,60]
+[--seed 0] [--only TEXT]``. Needs ``pip install -e .[bench]`` (PyVRP). Prints one table row
+per (instance, budget), then per suite and budget the geometric mean of clustered-ls / PyVRP
+(and of ortools / PyVRP) with its 95% interval (bench_pyvrp.py's :func:`ratio_table`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from bench_pyvrp import ratio_table
+
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.instance import Instance
+from mrta_opt.core.io import read_instance
+from mrta_opt.core.solution import Solution, evaluate
+from mrta_opt.methods.registry import solve
+
+DATA = Path(__file__).resolve().parent / "data"
+#: The suites, in the order they run, and the files of each.
+SUITES: dict[str, str] = {"cvrplib": "*.vrp", "xml100": "*.vrp", "solomon": "*.txt",
+                          "homberger200": "*.txt"}
+#: Bound the certified bound's LP to instances this small (its cut loop is quadratic in N_t).
+BOUND_MAX_TASKS = 200
+
+
+def published(suite: str) -> dict[str, tuple[float, str]]:
+    """``benchmarks/data/<suite>/published.csv``: per instance its published cost and kind
+    (``optimal``, ``best known``, ...)."""
+    with open(DATA / suite / "published.csv", newline="") as f:
+        return {r["instance"]: (float(r["cost"]), r["kind"]) for r in csv.DictReader(f)}
+
+
+def suite_files(suite: str) -> list[Path]:
+    """The instance files of a suite, sorted by name."""
+    return sorted((DATA / suite).glob(SUITES[suite]))
+
+
+def pyvrp_data(instance: Instance, scale: float) -> Any:
+    """A single-depot fleet instance (every robot alike at one start, routes closing there)
+    as a :class:`pyvrp.ProblemData`: location 0 the depot, then the tasks; one vehicle type of
+    ``N_a`` vehicles with the robots' capacity and shift; costs, service times and windows
+    times ``scale``, rounded to integers."""
+    from pyvrp import Client, Depot, Location, ProblemData, VehicleType
+
+    fleet = instance.fleet
+    n_a, n_t = instance.n_robots, instance.n_tasks
+    if not (np.all(instance.robots == instance.robots[0]) and instance.return_to_start
+            and np.all(fleet.speed == 1.0) and instance.robot_fields.end is None):
+        raise InputError("instance", "is not one depot of alike robots; pyvrp_data builds "
+                                     "only that")
+    nodes = np.r_[0, n_a + np.arange(n_t)]
+    full = instance.leg_costs(nodes[:, None], nodes[None, :])
+    dist = np.rint(full * scale).astype(np.int64)
+
+    def units(x: float, default: int) -> int:
+        return default if not math.isfinite(x) else round(x * scale)
+
+    big = np.iinfo(np.int64).max
+    locations = [Location(float(x), float(y)) for x, y in
+                 np.vstack([instance.robots[:1], instance.tasks])]
+    depot = Depot(location=0, tw_early=units(float(fleet.shift_start[0]), 0),
+                  tw_late=units(float(fleet.shift_end[0]), big))
+    demand = fleet.demand[:, 0]
+    clients = [Client(location=1 + j, delivery=[int(demand[j])],
+                      service_duration=units(float(fleet.service[j]), 0),
+                      tw_early=units(float(max(fleet.early[j], 0.0)), 0),
+                      tw_late=units(float(fleet.late[j]), big)) for j in range(n_t)]
+    cap = fleet.capacity[0, 0]
+    vehicles = [VehicleType(num_available=n_a,
+                            capacity=[int(cap) if math.isfinite(cap) else big // 4],
+                            tw_early=units(float(fleet.shift_start[0]), 0),
+                            tw_late=units(float(fleet.shift_end[0]), big))]
+    return ProblemData(locations=locations, clients=clients, depots=[depot],
+                       vehicle_types=vehicles, distance_matrices=[dist],
+                       duration_matrices=[dist])
+
+
+def run_pyvrp(instance: Instance, seconds: float, seed: int, scale: float
+              ) -> tuple[float, bool, float]:
+    """PyVRP for ``seconds`` of wall time in all: its best routes' cost by
+    ``mrta_opt.evaluate``, whether that check (and PyVRP) found them feasible, the wall time."""
+    from pyvrp import solve as pyvrp_solve
+    from pyvrp.stop import MaxRuntime
+
+    t0 = time.perf_counter()
+    data = pyvrp_data(instance, scale)
+    left = max(0.05, seconds - (time.perf_counter() - t0))
+    res = pyvrp_solve(data, stop=MaxRuntime(left), seed=seed, display=False)
+    routes: list[list[int]] = [[] for _ in range(instance.n_robots)]
+    for k, route in enumerate(res.best.routes()):
+        # a client activity's idx is the client's index: client j is task j
+        routes[k] = [int(a.idx) for a in route if a.is_client()]
+    ev = evaluate(instance, Solution(routes))
+    return ev.cost, bool(res.best.is_feasible() and ev.feasible), time.perf_counter() - t0
+
+
+def run_method(instance: Instance, method: str, seconds: float, seed: int
+               ) -> tuple[float | None, str]:
+    """A method of mrta_opt: its checked cost, or ``None`` with why (a refused field, no
+    solution)."""
+    try:
+        res = solve(instance, method, seed=seed, time_limit=seconds)
+    except InputError as e:
+        return None, f"refuses {e.field}"
+    if res.cost is None:
+        return None, str(res.status)
+    return float(res.cost), ""
+
+
+def certified_bound(instance: Instance, seconds: float) -> str:
+    """``mrta_opt.lower_bound`` within ``seconds``, or why there is none."""
+    from mrta_opt import lower_bound
+
+    if instance.n_tasks > BOUND_MAX_TASKS:
+        return f"- (N_t > {BOUND_MAX_TASKS})"
+    try:
+        return f"{lower_bound(instance, time_limit=seconds):.1f}"
+    except InputError as e:
+        return f"refuses {e.field}"
+
+
+def _cell(cost: float | None, why: str) -> str:
+    return f"{cost:.1f}" if cost is not None else why
+
+
+def _gap(cost: float | None, ref: float) -> str:
+    return f"{100 * (cost - ref) / ref:.2f}" if cost is not None else "-"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--suites", default=",".join(SUITES), help=f"some of {list(SUITES)}")
+    p.add_argument("--budgets", default="1,10,60", help="seconds each, e.g. 1,10,60")
+    p.add_argument("--seed", type=int, default=0, help="the methods' seed")
+    p.add_argument("--only", default="", help="only instances whose name contains this")
+    p.add_argument("--scale", type=float, default=1000.0,
+                   help="PyVRP's integer units per cost and time unit (default 1000)")
+    p.add_argument("--no-bound", action="store_true", help="skip the certified bound")
+    args = p.parse_args(argv)
+    suites = args.suites.split(",")
+    bad = [s for s in suites if s not in SUITES]
+    if bad:
+        print(f"--suites: {bad[0]!r} is not a suite; expected some of {list(SUITES)}",
+              file=sys.stderr)
+        return 2
+    budgets = [float(b) for b in args.budgets.split(",")]
+    print(f"# python {platform.python_version()} on {platform.machine()}; "
+          f"{' '.join(sys.argv)}", flush=True)
+    print("| suite | instance | N_t/N_a | budget_s | published | clustered-ls | PyVRP | ortools "
+          "| ls_gap_% | pyvrp_gap_% | ortools_gap_% | bound |")
+    print("|---" * 12 + "|", flush=True)
+    ratios: dict[str, dict[tuple[Any, ...], list[float]]] = {"clustered-ls": {}, "ortools": {}}
+    for suite in suites:
+        costs = published(suite)
+        for path in suite_files(suite):
+            if args.only not in path.stem:
+                continue
+            inst = read_instance(path)
+            ref, kind = costs[path.stem]
+            bound = "-" if args.no_bound else certified_bound(inst, 60.0)
+            for budget in budgets:
+                ls, ls_why = run_method(inst, "clustered-ls", budget, args.seed)
+                pv, pv_ok, _ = run_pyvrp(inst, budget, args.seed, args.scale)
+                ort, ort_why = run_method(inst, "ortools", budget, args.seed)
+                pv_cell = f"{pv:.1f}" if pv_ok else f"{pv:.1f} (infeasible)"
+                print(f"| {suite} | {path.stem} | {inst.n_tasks}/{inst.n_robots} | {budget:g} | "
+                      f"{ref:g} ({kind}) | {_cell(ls, ls_why)} | {pv_cell} | "
+                      f"{_cell(ort, ort_why)} | {_gap(ls, ref)} | "
+                      f"{_gap(pv if pv_ok else None, ref)} | {_gap(ort, ref)} | {bound} |",
+                      flush=True)
+                for name, cost in (("clustered-ls", ls), ("ortools", ort)):
+                    if cost is not None and pv_ok:
+                        ratios[name].setdefault((suite, budget), []).append(cost / pv)
+    for name, rows in ratios.items():
+        print(f"\n{name} / PyVRP, per suite and budget (below 1: {name} ahead):")
+        if rows:
+            print(ratio_table(rows, ["suite", "budget_s"], "instances"))
+        else:
+            print(f"no ratio: {name} gave no checked cost on these suites")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

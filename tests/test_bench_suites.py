@@ -1,0 +1,110 @@
+"""benchmarks/bench_suites.py's instances: every committed file reads with its fleet, has its
+published cost, and that cost is the toolkit's cost of the published routes where a .sol is
+committed; no method beats a published proven optimum (XML100) on a handful; PyVRP's model of
+a suite file is the same problem (its routes priced alike)."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from mrta_opt import evaluate, solve
+from mrta_opt.core.errors import InputError
+from mrta_opt.core.io import read_instance
+from mrta_opt.core.tsplib import read_vrplib_solution
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+needs_pyvrp = pytest.mark.skipif(importlib.util.find_spec("pyvrp") is None,
+                                 reason="PyVRP is only the bench extra")
+
+
+def _bench() -> Any:
+    sys.path.insert(0, str(BENCH))  # the script imports bench_pyvrp, beside it
+    try:
+        spec = importlib.util.spec_from_file_location("bench_suites", BENCH / "bench_suites.py")
+        assert spec is not None and spec.loader is not None
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path.remove(str(BENCH))
+    return mod
+
+
+bench = _bench()
+FILES = [(s, p) for s in bench.SUITES for p in bench.suite_files(s)]
+
+
+def test_every_suite_has_files_and_a_published_cost_for_each() -> None:
+    for suite in bench.SUITES:
+        names = {p.stem for p in bench.suite_files(suite)}
+        assert names and names == set(bench.published(suite)), suite
+
+
+@pytest.mark.parametrize(("suite", "path"), FILES, ids=[p.stem for _, p in FILES])
+def test_every_committed_instance_reads_with_its_fleet(suite: str, path: Path) -> None:
+    inst = read_instance(path)
+    assert inst.n_tasks >= 100 and {"demand", "capacity"} <= set(inst.fields_used)
+    if suite in ("solomon", "homberger200"):
+        assert {"time_window", "service_time", "shift"} <= set(inst.fields_used)
+
+
+SOLS = [p for _, p in FILES if p.with_suffix(".sol").exists()]
+
+
+@pytest.mark.parametrize("path", SOLS, ids=[p.stem for p in SOLS])
+def test_a_published_solution_costs_its_published_cost(path: Path) -> None:
+    """CVRPLIB's and XML100's .sol: feasible for the file's capacities, and costing exactly
+    the published cost (EUC_2D's rounded legs summed)."""
+    inst = read_instance(path)
+    ev = evaluate(inst, read_vrplib_solution(path.with_suffix(".sol"), inst))
+    assert ev.feasible, ev.reason
+    cost, _ = bench.published(path.parent.name)[path.stem]
+    assert ev.cost == cost
+
+
+OPTIMA = [p for p in bench.suite_files("xml100")][:3]
+
+
+@pytest.mark.parametrize("path", OPTIMA, ids=[p.stem for p in OPTIMA])
+@pytest.mark.parametrize("method", ["nearest", "ortools", "clustered-ls"])
+def test_no_method_beats_a_published_optimum(path: Path, method: str) -> None:
+    """XML100 optima are proven: a checked cost is never below one (a method refusing the
+    instance's fields is skipped, naming the field)."""
+    inst = read_instance(path)
+    optimum, kind = bench.published("xml100")[path.stem]
+    assert kind == "optimal"
+    try:
+        res = solve(inst, method, seed=0, time_limit=1.0)
+    except InputError as e:
+        pytest.skip(f"{method} refuses {e.field}")
+    assert res.cost is not None and res.cost >= optimum
+
+
+@needs_pyvrp
+@pytest.mark.parametrize("path", [bench.suite_files("xml100")[0],
+                                  bench.suite_files("solomon")[0]], ids=["xml100", "solomon"])
+def test_pyvrp_beats_no_published_optimum_and_its_routes_are_checked(path: Path) -> None:
+    """PyVRP through the script's model: its routes are priced and checked by evaluate, and a
+    feasible result's cost is at least the published optimum (XML100) or within 5% of the
+    published best known (C101, 1 s)."""
+    inst = read_instance(path)
+    cost, feasible, _ = bench.run_pyvrp(inst, 1.0, 0, 1000.0)
+    ref, kind = bench.published(path.parent.name)[path.stem]
+    if feasible:
+        assert cost >= ref if kind == "optimal" else cost <= 1.05 * ref
+
+
+@pytest.mark.parametrize("name", ["R101", "RC101"])
+def test_ortools_solves_the_tight_solomon_files(name: str) -> None:
+    """R101 and RC101 (tight windows): a checked feasible result within 1 s, no cheaper than
+    the published best known less 1% (it is not a proven optimum)."""
+    inst = read_instance(BENCH / "data" / "solomon" / f"{name}.txt")
+    res = solve(inst, "ortools", time_limit=1.0)
+    assert res.cost is not None and res.solution is not None, res.info
+    assert evaluate(inst, res.solution).feasible
+    ref, _ = bench.published("solomon")[name]
+    assert res.cost >= 0.99 * ref
