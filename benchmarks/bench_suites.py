@@ -14,8 +14,9 @@ on a shared machine falls on all alike: ``clustered-ls`` (anytime, ``time_limit 
 instance using a fleet field it does not honour is a row saying so, and the script runs it
 as soon as its spec honours them), PyVRP (hybrid genetic search, ``MaxRuntime`` of the budget
 less its model building; the instance as a :class:`pyvrp.ProblemData` of integer costs and
-times, ``--scale`` units per unit, its routes priced and checked by ``mrta_opt.evaluate`` in
-floats, so a PyVRP route the rounding let through is flagged ``infeasible``) and ``ortools``
+times, ``--scale`` units per unit (1 where the file's numbers are whole), its routes priced
+and checked by ``mrta_opt.evaluate`` in floats, so a PyVRP route the rounding let through is
+flagged ``infeasible``) and ``ortools``
 (``time_limit = budget``). Every cost is ``mrta_opt.evaluate``'s; the gap is ``100 (cost -
 published) / published``; ``bound`` is ``mrta_opt.lower_bound`` (a certified bound) where the
 instance's fields and size allow it (today it refuses every fleet field, so the column says
@@ -67,11 +68,19 @@ def suite_files(suite: str) -> list[Path]:
     return sorted((DATA / suite).glob(SUITES[suite]))
 
 
-def pyvrp_data(instance: Instance, scale: float) -> Any:
+def _whole(a: np.ndarray) -> bool:
+    finite = a[np.isfinite(a)]
+    return bool(np.all(finite == np.rint(finite)))
+
+
+def pyvrp_data(instance: Instance, scale: float | None = None) -> Any:
     """A single-depot fleet instance (every robot alike at one start, routes closing there)
     as a :class:`pyvrp.ProblemData`: location 0 the depot, then the tasks; one vehicle type of
     ``N_a`` vehicles with the robots' capacity and shift; costs, service times and windows
-    times ``scale``, rounded to integers."""
+    times ``scale``, rounded to integers. ``scale`` ``None``: 1 when all of them are whole
+    numbers already (VRPLIB's EUC_2D), else 1000. (On XML100_1111_01, whose legs are whole,
+    1000 kept PyVRP's best infeasible for 1 s, its penalties starting too small for costs
+    that large, as bench_pyvrp.py's MAX_UNITS notes; 1 gave a feasible 29974.)"""
     from pyvrp import Client, Depot, Location, ProblemData, VehicleType
 
     fleet = instance.fleet
@@ -82,6 +91,10 @@ def pyvrp_data(instance: Instance, scale: float) -> Any:
                                      "only that")
     nodes = np.r_[0, n_a + np.arange(n_t)]
     full = instance.leg_costs(nodes[:, None], nodes[None, :])
+    if scale is None:
+        whole = all(_whole(a) for a in (full, fleet.service, fleet.early, fleet.late,
+                                         fleet.shift_start, fleet.shift_end))
+        scale = 1.0 if whole else 1000.0
     dist = np.rint(full * scale).astype(np.int64)
 
     def units(x: float, default: int) -> int:
@@ -107,7 +120,7 @@ def pyvrp_data(instance: Instance, scale: float) -> Any:
                        duration_matrices=[dist])
 
 
-def run_pyvrp(instance: Instance, seconds: float, seed: int, scale: float
+def run_pyvrp(instance: Instance, seconds: float, seed: int, scale: float | None = None
               ) -> tuple[float, bool, float]:
     """PyVRP for ``seconds`` of wall time in all: its best routes' cost by
     ``mrta_opt.evaluate``, whether that check (and PyVRP) found them feasible, the wall time."""
@@ -165,8 +178,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--budgets", default="1,10,60", help="seconds each, e.g. 1,10,60")
     p.add_argument("--seed", type=int, default=0, help="the methods' seed")
     p.add_argument("--only", default="", help="only instances whose name contains this")
-    p.add_argument("--scale", type=float, default=1000.0,
-                   help="PyVRP's integer units per cost and time unit (default 1000)")
+    p.add_argument("--scale", type=float, default=None,
+                   help="PyVRP's integer units per cost and time unit (default: 1 where the "
+                        "file's numbers are whole, else 1000)")
     p.add_argument("--no-bound", action="store_true", help="skip the certified bound")
     args = p.parse_args(argv)
     suites = args.suites.split(",")

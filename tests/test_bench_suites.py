@@ -92,7 +92,7 @@ def test_pyvrp_beats_no_published_optimum_and_its_routes_are_checked(path: Path)
     feasible result's cost is at least the published optimum (XML100) or within 5% of the
     published best known (C101, 1 s)."""
     inst = read_instance(path)
-    cost, feasible, _ = bench.run_pyvrp(inst, 1.0, 0, 1000.0)
+    cost, feasible, _ = bench.run_pyvrp(inst, 1.0, 0)
     ref, kind = bench.published(path.parent.name)[path.stem]
     if feasible:
         assert cost >= ref if kind == "optimal" else cost <= 1.05 * ref
