@@ -165,7 +165,7 @@ def certified_bound(instance: Instance, seconds: float) -> str:
 
 
 def _cell(cost: float | None, why: str) -> str:
-    return f"{cost:.1f}" if cost is not None else why
+    return f"{cost:.2f}" if cost is not None else why
 
 
 def _gap(cost: float | None, ref: float) -> str:
@@ -208,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
                 ls, ls_why = run_method(inst, "clustered-ls", budget, args.seed)
                 pv, pv_ok, _ = run_pyvrp(inst, budget, args.seed, args.scale)
                 ort, ort_why = run_method(inst, "ortools", budget, args.seed)
-                pv_cell = f"{pv:.1f}" if pv_ok else f"{pv:.1f} (infeasible)"
+                pv_cell = f"{pv:.2f}" if pv_ok else f"{pv:.2f} (infeasible)"
                 print(f"| {suite} | {path.stem} | {inst.n_tasks}/{inst.n_robots} | {budget:g} | "
                       f"{ref:g} ({kind}) | {_cell(ls, ls_why)} | {pv_cell} | "
                       f"{_cell(ort, ort_why)} | {_gap(ls, ref)} | "

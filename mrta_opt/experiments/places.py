@@ -13,11 +13,13 @@ from mrta_opt.core.errors import InputError
 from mrta_opt.core.generate import PAPER_CASES, paper_case
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.io import instance_to_dict, read_instance
+from mrta_opt.core.solution import evaluate
+from mrta_opt.core.tsplib import read_vrplib_solution
 from mrta_opt.experiments.config import RunConfig
 from mrta_opt.methods.registry import get_spec
 from mrta_opt.methods.spec import MethodSpec
 
-__all__ = ["Place", "case_instance", "is_fire", "places_of", "spec_of"]
+__all__ = ["Place", "case_instance", "is_fire", "places_of", "published_cost", "spec_of"]
 
 
 def case_instance(case: int, seed: int, fire: bool, objective: str | None = None) -> Instance:
@@ -60,6 +62,9 @@ class Place:
     objective
         The run's objective for a case's instances (``None``: the cases' own, ``sum``); a
         file's instance has it already.
+    published
+        For a file with a published solution beside it: that solution's cost
+        (:func:`published_cost`).
     """
 
     case: int | None = None
@@ -67,6 +72,7 @@ class Place:
     path: str = ""
     instance: Instance | None = None
     objective: str | None = None
+    published: float | None = None
 
     @property
     def key(self) -> int | str:
@@ -89,7 +95,7 @@ class Place:
         """The row's columns naming the place."""
         if self.case is not None:
             return {"case": self.case}
-        return {"instance": self.name, "file": self.path}
+        return {"instance": self.name, "file": self.path, "published": self.published}
 
     def scenario(self, fire: bool) -> str:
         """Where the instance comes from: the ``uniform`` or ``fire`` generator, or a ``file``
@@ -135,5 +141,21 @@ def places_of(cfg: RunConfig) -> list[Place]:
         inst = read_instance(path)
         if cfg.objective is not None and cfg.objective != inst.objective:
             inst = inst.with_(objective=cfg.objective, makespan_weight=1.0)
-        out.append(Place(name=key, path=path, instance=inst))
+        out.append(Place(name=key, path=path, instance=inst,
+                         published=published_cost(path, inst)))
     return out
+
+
+def published_cost(path: str, instance: Instance) -> float | None:
+    """The cost of a published solution beside a VRPLIB or Solomon file (``X-n101-k25.sol``
+    for ``X-n101-k25.vrp``), as the check prices its routes on ``instance``; ``None`` without
+    one, or when it does not read or is infeasible for the instance (the run's objective
+    included: a solution published for the total length is priced under the run's)."""
+    sol = Path(path).with_suffix(".sol")
+    if Path(path).suffix not in (".vrp", ".txt") or not sol.is_file():
+        return None
+    try:
+        ev = evaluate(instance, read_vrplib_solution(sol, instance))
+    except InputError:
+        return None
+    return float(ev.cost) if ev.feasible else None

@@ -62,13 +62,17 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
     """Optimality gap by case (or instance) and method: mean and worst over seeds, in percent.
 
     ``opt_gap`` is against the best proven lower bound of the instance (certified);
-    ``gap_to_best_known`` against the best solution any method found.
+    ``gap_to_best_known`` against the best solution any method found; with a published
+    solution beside some file (a VRPLIB ``.sol``), ``mean_gap_to_published_pct`` against its
+    cost.
     """
     d = df[(df.get("scenario", "uniform") != "fire") & ~df["status"].isin(FAILED)].copy()
     if d.empty:
         return pd.DataFrame()
     d["opt_gap_pct"] = 100 * _col(d, "opt_gap")
     d["best_known_gap_pct"] = 100 * _col(d, "gap_to_best_known")
+    published = "gap_to_published" in d and d["gap_to_published"].notna().any()
+    d["published_gap_pct"] = 100 * _col(d, "gap_to_published") if published else float("nan")
     d["runtime"] = _col(d, "runtime_s")
     # 'optimal' of the assignment model (eqs. 3-5) says nothing about the routing optimum
     model = d["model"] if "model" in d else pd.Series("routing", index=d.index)
@@ -81,6 +85,7 @@ def gap_table(df: pd.DataFrame) -> pd.DataFrame:
         mean_gap_to_best_known_pct=("best_known_gap_pct", "mean"),
         mean_runtime_s=("runtime", "mean"),
         proven_optimal=("routing_optimal", "sum"),
+        **({"mean_gap_to_published_pct": ("published_gap_pct", "mean")} if published else {}),
     )
     return t.reset_index()
 
@@ -421,6 +426,12 @@ def _objective_line(config: RunConfig, df: pd.DataFrame) -> str:
             "methods that do not optimise this objective refuse it and are not run.")
 
 
+def _seconds(config: RunConfig, method: str) -> str:
+    """A method's time limit in this run (``--time-limits`` first), for the header."""
+    limit = config.time_limit_for(method)
+    return "no time limit" if limit is None else f"{limit:g} s"
+
+
 def _short_caps(config: RunConfig, df: pd.DataFrame) -> str:
     """What the report says of the GA runs given less than ``ga_time_cap``
     (:mod:`mrta_opt.experiments.ga_cap`), or nothing when there are none."""
@@ -511,9 +522,9 @@ def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: 
         f"Made by `{command}` on {stamp}.",
         f"Machine: {machine}.",
         _objective_line(config, df),
-        f"{where}, methods {', '.join(config.methods)}; MILP {config.milp_time_limit:g} s "
+        f"{where}, methods {', '.join(config.methods)}; MILP {_seconds(config, 'milp')} "
         "warm-started from the "
-        f"best heuristic, OR-Tools {config.ortools_time_limit:g} s, non-clustering GA capped "
+        f"best heuristic, OR-Tools {_seconds(config, 'ortools')}, non-clustering GA capped "
         f"at {config.ga_time_cap:g} s{_short_caps(config, df)}"
         + (f" and restarted after {config.ga_restart_after} generations without improvement "
            "(beyond the paper: without restarts it stalls above the clustered cost)."
@@ -522,7 +533,10 @@ def write_report(df: pd.DataFrame, entries: dict[UnitKey, dict[str, Any]], out: 
         "",
         "Gaps: `opt_gap` = (cost - best proven lower bound) / bound, the bound being the "
         f"routing MILP's ({engine_text}) for the same instance; `gap to best known` is against the "
-        "cheapest solution any method found. The `assignment` method is the paper's eqs. 3-5 "
+        "cheapest solution any method found"
+        + ("; `gap to published` against the published solution beside the file (its `.sol`, "
+           "priced by the check)" if "gap_to_published" in df else "")
+        + ". The `assignment` method is the paper's eqs. 3-5 "
         "as written (no visiting order); its cost is the path length of that allocation.",
         "",
         *(["## Claims of the paper", "", markdown_table(tables["claims"])] if of_sum else []),

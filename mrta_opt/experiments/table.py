@@ -49,6 +49,10 @@ def tidy_table(entries: dict[UnitKey, dict[str, Any]],
         print(f"WARNING: costs below a proven lower bound (a wrong bound):\n{bad}",
               file=sys.stderr)
     df["gap_to_best_known"] = (df["cost"] - df["best_known"]) / df["best_known"]
+    if "published" in df:
+        # a file's published solution (places.published_cost), priced by the check
+        published = pd.to_numeric(df["published"], errors="coerce")
+        df["gap_to_published"] = (df["cost"] - published) / published
     # the paper's speedup: non-clustering GA time to reach the clustered GA's cost / clustered
     ga_time = df[df["method"] == "ga"].set_index(pair)["runtime_s"]
     df["speedup_vs_ga"] = float("nan")
@@ -61,7 +65,7 @@ def tidy_table(entries: dict[UnitKey, dict[str, Any]],
         df[f"version_{pkg}"] = ver
     front = ["case", "instance", "seed", "method", "model", "status", "n_tasks", "n_robots",
              "objective", "cost", "makespan", "length", "lower_bound", "best_bound", "opt_gap",
-             "best_known",
-             "gap_to_best_known", "runtime_s", "speedup_vs_ga", "checked"]
+             "best_known", "gap_to_best_known", "published", "gap_to_published", "runtime_s",
+             "speedup_vs_ga", "checked"]
     cols = [c for c in front if c in df] + [c for c in df if c not in front]
     return df[cols].sort_values(pair, kind="stable").reset_index(drop=True)
