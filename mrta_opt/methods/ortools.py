@@ -224,7 +224,8 @@ def _clock_factor(instance: Instance, d: np.ndarray) -> _Clock:
     d_max = float(d.max(initial=0.0))
     bound = (latest - origin + float(fleet.service.sum())
              + (n_t + 1) * d_max / float(fleet.speed.min(initial=1.0)))
-    room = TIME_STEPS / max(bound, 1e-300)
+    # no travel and no service (every point one spot): any factor is exact, 1 will do
+    room = TIME_STEPS / bound if bound > 0 else 1.0
     if d_max > 0:
         room = min(room, MAX_TOTAL / ((len(d) + 1) * d_max))
     factor = float(2.0 ** math.floor(math.log2(room)))

@@ -221,3 +221,11 @@ def test_the_solomon_files_are_solved_feasibly(name: str) -> None:
     assert evaluate(inst, res.solution).feasible
     if name == "C1_2_1.txt":
         assert res.cost >= 2698.6
+
+
+def test_a_clock_without_travel_or_service_is_solved() -> None:
+    """Every point one spot, windows but no service: the horizon bound is 0 (no division by
+    it), and the routes are checked feasible."""
+    inst = Instance([[1, 1]], [[1, 1], [1, 1]], task_fields={"time_window": [[0, 0], None]})
+    res = solve(inst, "ortools", time_limit=0.3)
+    assert res.solution is not None and evaluate(inst, res.solution).feasible
