@@ -2,7 +2,12 @@
 branch-and-cut (:mod:`mrta_opt.blocks.exact.routing`, SCIP or HiGHS); under ``objective:
 makespan`` or ``sum+makespan``, the min-max optimum with its bound
 (:mod:`mrta_opt.blocks.exact.makespan`, HiGHS). ``engine=bcp`` (objective ``sum``): column
-generation over routes with route enumeration (:mod:`mrta_opt.blocks.exact.bcp.engine`)."""
+generation over routes with route enumeration (:mod:`mrta_opt.blocks.exact.bcp.engine`).
+
+Of the fleet fields (docs/PROBLEM.md, "Fleets") it honours, under objective ``sum``, the loads,
+the skills and the per-robot caps (:data:`HONOURS`; :mod:`mrta_opt.blocks.exact.routing.limits`
+says how the model states them); the clock fields and end points are refused by
+:func:`mrta_opt.solve`, and every fleet field under the makespan objectives here."""
 
 from __future__ import annotations
 
@@ -12,21 +17,30 @@ from mrta_opt.blocks.exact.options import MilpOptions
 from mrta_opt.blocks.exact.routing import run_milp
 from mrta_opt.core.budget import Budget
 from mrta_opt.core.errors import InputError
+from mrta_opt.core.feasibility import refuse_fields
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.result import Result
 from mrta_opt.core.solution import Solution
 from mrta_opt.methods.spec import ALL_OBJECTIVES, MethodSpec
 
-__all__ = ["SPEC", "MilpOptions"]
+__all__ = ["HONOURS", "SPEC", "MilpOptions"]
+
+#: The fleet fields the routing model states (:mod:`mrta_opt.blocks.exact.routing.limits`)
+#: under objective ``sum``; under the makespan objectives none yet (refused by name).
+HONOURS = ("demand", "capacity", "skills", "max_tasks")
 
 
 def run(instance: Instance, budget: Budget, options: MilpOptions,
         warm_start: Solution | None) -> Result:
     """Branch and cut within the budget; ``budget.n_jobs`` is the default for ``threads``."""
+    if instance.fields_used and instance.objective != "sum":
+        refuse_fields(instance, f"method 'milp' under objective {instance.objective!r} (the "
+                                "makespan model states only the shared cap)")
     if options.engine == "bcp":
         if instance.objective != "sum":
             raise InputError("engine", f"is 'bcp', which optimises objective 'sum' only; the "
                                        f"instance's is {instance.objective!r}")
+        refuse_fields(instance, "method 'milp' with engine 'bcp'")
         return run_bcp(instance, options, seed=budget.seed, deadline=budget.deadline,
                        n_jobs=budget.n_jobs, warm_start=warm_start)
     if instance.objective != "sum":
@@ -39,5 +53,6 @@ def run(instance: Instance, budget: Budget, options: MilpOptions,
 
 SPEC: MethodSpec = MethodSpec(
     "milp", run, options=MilpOptions, reproducible=False, objectives=ALL_OBJECTIVES,
+    honours=HONOURS,
     summary="the routing optimum by branch-and-cut, with a proven bound (SCIP or HiGHS); "
             "the min-max optimum under objective makespan")

@@ -27,13 +27,14 @@ from numpy.typing import NDArray
 
 from mrta_opt.core import interrupt
 
-__all__ = ["Cut", "component_sets", "flow_sets", "greedy_sets", "required_entries", "violation",
-           "weighted_violation"]
+__all__ = ["Cut", "component_sets", "flow_sets", "greedy_sets", "load_sets", "required_entries",
+           "violation", "weighted_violation"]
 
 _EPS = 1e-6
 
-#: A cut: ``("S", task set)``, ``("W", task set)`` or ``("P", [end start, *path])`` (the routing
-#: model writes each as a row; see :meth:`.routing.model.ArcModel.cut_row`).
+#: A cut: ``("S", task set)``, ``("W", task set)``, ``("P", [end start, *path])`` or
+#: ``("R", [len(robots), *robots, *path])`` (an infeasible prefix, :mod:`.routing.limits`; the
+#: routing model writes each as a row; see :meth:`.routing.model.ArcModel.cut_row`).
 Cut = tuple[str, NDArray[np.int64]]
 
 
@@ -153,4 +154,55 @@ def greedy_sets(xt: NDArray[np.float64], cap: int, max_sets: int = 400,
             out.append(m)
             if len(out) >= max_sets:
                 break
+    return out
+
+
+def load_sets(xt: NDArray[np.float64], demand: NDArray[np.float64], widest: NDArray[np.float64],
+              max_sets: int = 400) -> list[NDArray[np.int64]]:
+    """Grow a set from every seed task, always adding the task most connected to it, and keep
+    the prefix whose rounded capacity cut with demands is most violated.
+
+    ``r(S) = max_d ceil(d_d(S) / Q_d)`` (``demand`` ``(N_t, D)``, ``widest`` the ``Q_d``);
+    the entries into ``S`` are ``|S| - x(A(S))``. The greedy search of CVRPSEP's rounded
+    capacity separation without its shrinking; heuristic, like :func:`greedy_sets`, whose
+    count-only growth it adds to when loads bind.
+    """
+    n = xt.shape[0]
+    if n < 2:
+        return []
+    sym = xt + xt.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        weight = np.where(widest > 0, 1.0 / widest, 0.0)
+    out: list[NDArray[np.int64]] = []
+    seen: set[bytes] = set()
+    for seed in range(n):
+        inside = np.zeros(n, dtype=bool)
+        inside[seed] = True
+        conn = sym[seed].copy()
+        load = demand[seed].astype(np.float64).copy()
+        inner = 0.0
+        order = [seed]
+        best, best_k = _EPS, 0
+        for size in range(2, n + 1):
+            cand = np.where(inside, -1.0, conn)
+            j = int(cand.argmax())
+            if cand[j] <= _EPS:
+                break
+            inner += float(conn[j])
+            inside[j] = True
+            order.append(j)
+            conn += sym[j]
+            load += demand[j]
+            need = max(1, int(np.ceil(float((load * weight).max(initial=0.0)))))
+            viol = need - (size - inner)
+            if viol > best:
+                best, best_k = viol, size
+        if best_k:
+            m = np.sort(np.array(order[:best_k], dtype=np.int64))
+            key = m.tobytes()
+            if key not in seen:
+                seen.add(key)
+                out.append(m)
+                if len(out) >= max_sets:
+                    break
     return out

@@ -23,6 +23,11 @@ start ``h != i`` is cut off by
 ``sum_{i' != h} y[i', P_1] + x(P) + w[P_k, h] <= |P|`` (added up front for ``|P| = 1``, lazily
 otherwise).
 
+With fleet fields (loads, skills, per-robot caps) the routes' limits are those of
+:mod:`.limits`: arcs no robot may use are fixed to 0, ``r(S)`` counts the demands too (with the
+largest cap and capacity), and an integer point's route that breaks its own robot's limit gives
+an infeasible-prefix cut ``("R", ...)``, separated heuristically at LP points as well.
+
 Why highspy directly and not cvxpy
 ----------------------------------
 The cut loop adds rows to a model many times; cvxpy would rebuild and re-canonicalise the whole
@@ -51,6 +56,7 @@ from numpy.typing import NDArray
 
 from mrta_opt.blocks.exact import separation as sep
 from mrta_opt.blocks.exact.highs import new_highs, threads_for
+from mrta_opt.blocks.exact.routing.limits import limits_of, violated_prefixes
 from mrta_opt.blocks.exact.separation import Cut
 from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
@@ -145,7 +151,8 @@ class ArcModel:
 
     def __init__(self, instance: Instance, threads: int, seed: int) -> None:
         self.inst = instance
-        self.cap = instance.cap
+        self.limits = limits = limits_of(instance)
+        self.cap = limits.cap
         n_a, n_t = instance.n_robots, instance.n_tasks
         self.lay = lay = Layout(n_a, n_t, instance.return_to_start)
         self.h = h = new_highs()
@@ -160,6 +167,11 @@ class ArcModel:
         upper[lay.x(np.arange(n_t), np.arange(n_t))] = 0.0
         if self.cap == 1:
             upper[lay.x0: lay.e0] = 0.0
+        if limits.fleet:  # the arcs no robot's route may use (see .limits)
+            upper[: lay.x0] = limits.allowed.ravel()
+            upper[lay.x0: lay.e0] *= limits.pair_arcs().ravel()
+            if lay.closed:
+                upper[lay.e0: lay.n_arcs] = limits.allowed.T.ravel()
         none = np.array([], dtype=np.int32)
         h.addCols(lay.n_cols, cost, np.zeros(lay.n_cols), upper, 0, none, none, np.array([]))
         self.cost = cost
@@ -175,7 +187,7 @@ class ArcModel:
             if lay.closed:
                 rows.add(np.concatenate([lay.y(i, tasks), lay.e(tasks, i)]),
                          np.concatenate([np.ones(n_t), -np.ones(n_t)]), 0.0, 0.0)
-        fleet = sep.required_entries(n_t, self.cap)
+        fleet = limits.required(tasks)
         rows.add(np.arange(lay.x0), 1.0, float(fleet), float(n_a))
         if lay.closed and n_a > 1:
             for j in range(n_t):
@@ -244,6 +256,11 @@ class ArcModel:
         """
         kind, members = cut
         lay, n_t, cap = self.lay, self.lay.n_t, self.cap
+        if kind == "R":
+            k = int(members[0])
+            robots, p = np.asarray(members[1: k + 1]), np.asarray(members[k + 1:])
+            idx = np.concatenate([lay.y(robots, p[0]), lay.x(p[:-1], p[1:])])
+            return idx, np.ones(len(idx)), -np.inf, float(len(p) - 1)
         if kind == "P":
             end, p = int(members[0]), np.asarray(members[1:], dtype=np.int64)
             others = np.array([i for i in range(lay.n_a) if i != end], dtype=np.int64)
@@ -251,7 +268,7 @@ class ArcModel:
             return idx, np.ones(len(idx)), -np.inf, float(len(p))
         s = len(members)
         if kind == "S":
-            r = sep.required_entries(s, cap)
+            r = self.limits.required(members)
             if s * s <= s * (lay.n_a + n_t - s):
                 jj, kk = np.meshgrid(members, members, indexing="ij")
                 mask = jj != kk
@@ -281,7 +298,7 @@ class ArcModel:
     def queue(self, cut: Cut) -> bool:
         """Queue a cut for the next HiGHS solve; False if it was queued before."""
         kind, members = cut
-        arr = members if kind == "P" else np.sort(members)
+        arr = members if kind in ("P", "R") else np.sort(members)
         key = kind.encode() + np.asarray(arr, dtype=np.int64).tobytes()
         if key in self.cut_keys:
             return False
@@ -312,6 +329,9 @@ class ArcModel:
         capped = cap < n_t
         cands: list[NDArray[np.int64]] = list(sep.component_sets(x))
         cands += sep.greedy_sets(x, cap, deadline=deadline)
+        limits = self.limits
+        if limits.demand is not None and limits.widest is not None:
+            cands += sep.load_sets(x, limits.demand, limits.widest)
         if exact_flow and not stop_requested():
             cands += sep.flow_sets(x, depot_in, None, deadline=deadline)
             if capped:
@@ -326,13 +346,19 @@ class ArcModel:
             if key in seen or len(s) == 0:
                 continue
             seen.add(key)
-            d = sep.violation(s, x, cap)
+            d = limits.required(s) - (len(s) - float(x[np.ix_(s, s)].sum()))
             if d > _VIOL_TOL:
                 scored.append((d, ("S", s)))
             if capped and cap > 1:
                 dw = sep.weighted_violation(s, x, depot_in, cap)
                 if dw > _VIOL_TOL:
                     scored.append((dw, ("W", s)))
+        if self.limits.fleet:
+            for arr in violated_prefixes(self.limits, y, x):
+                k = int(arr[0])
+                path = arr[k + 1:]
+                d = float(y[arr[1: k + 1], path[0]].sum() + x[path[:-1], path[1:]].sum())
+                scored.append((d - (len(path) - 1), ("R", arr)))
         scored.sort(key=lambda t: -t[0])
         return [c for _, c in scored[:limit]]
 
@@ -372,6 +398,8 @@ class ArcModel:
                 arr = np.array(route, dtype=np.int64)
                 cuts.append(("S", arr))
                 cuts += [("S", arr[a: a + cap + 1]) for a in range(len(arr) - cap)]
+            elif self.limits.fleet:
+                cuts += self._limit_cuts(int(i), route)
             if lay.closed and route:
                 end = int(np.flatnonzero(e[route[-1]])[0]) if e[route[-1]].any() else int(i)
                 if end != int(i):
@@ -386,6 +414,22 @@ class ArcModel:
             cuts.append(("S", np.array(cycle, dtype=np.int64)))
             left = np.flatnonzero(~seen)
         return (None if cuts else routes), cuts
+
+    def _limit_cuts(self, robot: int, route: list[int]) -> list[Cut]:
+        """The cuts of a route (within ``L`` tasks) that breaks one of its robot's own limits
+        (:mod:`.limits`): the infeasible-prefix cut of its shortest breaking prefix, and the
+        rounded capacity cut of its task set when that alone is violated."""
+        limits = self.limits
+        k = limits.first_break(robot, route)
+        if k == 0:
+            return []
+        arr = np.array(route, dtype=np.int64)
+        cuts: list[Cut] = []
+        if limits.required(arr) > 1:
+            cuts.append(("S", arr))
+        robots = limits.unable(route[:k])
+        cuts.append(("R", np.concatenate([[len(robots)], robots, arr[:k]]).astype(np.int64)))
+        return cuts
 
     def check_integer(self, v: NDArray[np.float64]) -> tuple[list[list[int]] | None, int]:
         """Routes of an integer point if it is feasible, and how many cuts it gave (queued)."""

@@ -6,7 +6,11 @@ heuristic: ``"ils"`` (default) improves the cheaper of the warm start and
 :func:`~mrta_opt.blocks.search.localsearch.improve_routes` for ``ils_rounds`` rounds, within a
 tenth of the time limit; ``"nearest+ls"`` runs a short relocate / 2-opt search on the nearest
 routes; ``"nearest"`` takes them as they are; ``"none"`` the warm start alone. A good incumbent
-fixes more arcs by reduced cost and prunes more nodes (see :func:`starting_routes`).
+fixes more arcs by reduced cost and prunes more nodes (see :func:`starting_routes`). On an
+instance with fleet fields the nearest routes are
+:func:`~mrta_opt.blocks.search.constructive.fleet_routes` (which keep every limit), and a
+candidate the independent check refuses is dropped: the local searches know only the shared
+cap.
 """
 
 from __future__ import annotations
@@ -19,11 +23,11 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from mrta_opt.blocks.exact.options import MilpOptions
-from mrta_opt.blocks.search.constructive import nearest_routes
+from mrta_opt.blocks.search.constructive import fleet_routes, nearest_routes
 from mrta_opt.blocks.search.localsearch import LSParams, improve_routes
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.interrupt import requested as stop_requested
-from mrta_opt.core.solution import Solution
+from mrta_opt.core.solution import Solution, evaluate
 
 __all__ = ["starting_routes"]
 
@@ -66,13 +70,17 @@ def starting_routes(instance: Instance, route_cost: Callable[[Sequence[Sequence[
     if warm_start is not None:
         cands.append(("warm_start", [list(r) for r in warm_start.routes]))
     heuristic = opts.heuristic
+    fleet = bool(instance.fields_used)
     if heuristic != "none":
-        nr = nearest_routes(instance)
-        if heuristic == "nearest+ls":
+        nr = fleet_routes(instance) if fleet else nearest_routes(instance)
+        if nr is not None and heuristic == "nearest+ls":
             ls_deadline = min(deadline, time.perf_counter() + 0.05 * (time_left or 20.0))
             nr = _local_search(instance, nr, ls_deadline)
-        cands.append(("nearest" if heuristic == "ils" else heuristic, nr))
+        if nr is not None:
+            cands.append(("nearest" if heuristic == "ils" else heuristic, nr))
     for name, r in cands:
+        if fleet and not evaluate(instance, Solution(r)).feasible:
+            continue  # the local searches know only the shared cap: checked here
         c = route_cost(r)
         if c < best_cost - 1e-9:
             best_routes, best_cost, source = r, c, name
@@ -85,6 +93,8 @@ def starting_routes(instance: Instance, route_cost: Callable[[Sequence[Sequence[
                                 LSParams(ils_iterations=opts.ils_rounds),
                                 deadline=ils_deadline if math.isfinite(ils_deadline) else None)
         c = route_cost(ils)
+        if fleet and not evaluate(instance, Solution(ils)).feasible:
+            c = math.inf
         if c < best_cost - 1e-9:
             best_routes, best_cost, source = ils, c, f"{source}+ils"
     return best_routes, best_cost, source

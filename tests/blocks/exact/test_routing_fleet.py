@@ -1,0 +1,109 @@
+"""The routing MILP (method ``milp``) on fleet instances: loads, capacities, skills and
+per-robot caps (mrta_opt.blocks.exact.routing.limits), against a brute force that shares no
+code with it (tests/_fleet_tiny.py); the fields it does not honour refused by name."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+from _fleet_tiny import FleetCase, fleet_cases, fleet_routing_optimum
+
+from mrta_opt import InputError, Instance, evaluate, solve
+from mrta_opt.blocks.exact.routing.limits import limits_of
+from mrta_opt.core.io import read_instance
+from mrta_opt.core.status import Status
+
+DATA = Path(__file__).resolve().parents[2] / "data"
+CASES = fleet_cases()
+
+
+@pytest.mark.parametrize("engine", ["highs", "scip"])
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_milp_proves_the_brute_force_optimum(case: FleetCase, engine: str) -> None:
+    """Each limit alone and all together, open and closed: the proven optimum is the
+    exhaustive one, its routes pass the independent check, and its bound is no higher; an
+    instance with no feasible route set gets none."""
+    best = fleet_routing_optimum(case)
+    res = solve(case.instance, "milp", mip_rel_gap=0.0, engine=engine, time_limit=120,
+                heuristic="nearest")
+    if not math.isfinite(best):
+        assert res.solution is None and res.status in (Status.NO_SOLUTION, Status.INFEASIBLE)
+        return
+    assert res.status is Status.OPTIMAL, res.info
+    assert res.solution is not None and evaluate(case.instance, res.solution).feasible
+    assert res.cost == pytest.approx(best, rel=1e-7, abs=1e-7)
+    assert res.lower_bound is not None and res.lower_bound <= best + 1e-6
+
+
+@pytest.mark.parametrize("flow", ["off", "on", "late"])
+def test_highs_flow_modes_keep_the_loads(flow: str) -> None:
+    """With the flow rows (which count tasks only) or without them, the HiGHS engine's
+    optimum keeps every robot's capacity and cap."""
+    case = next(c for c in CASES if c.name.endswith("together") and c.instance.n_tasks == 7)
+    best = fleet_routing_optimum(case)
+    res = solve(case.instance, "milp", mip_rel_gap=0.0, engine="highs", flow=flow)
+    assert res.status is Status.OPTIMAL
+    assert res.cost == pytest.approx(best, rel=1e-7)
+
+
+def test_a_route_over_a_capacity_between_the_robots_is_cut() -> None:
+    """Two robots at one start, capacities 2 and 4, four tasks of demand 1 in a row: the
+    rounded cuts (with the larger capacity) allow one route of four, which only robot 1 may
+    run; the integer check's prefix cut keeps robot 0 at two."""
+    tasks = [[1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [4.0, 0.0]]
+    inst = Instance([[0.0, 0.0], [0.0, 0.0]], tasks, task_fields={"demand": [1, 1, 1, 1]},
+                    robot_fields={"capacity": [2, 4]})
+    res = solve(inst, "milp", engine="highs", mip_rel_gap=0.0)
+    assert res.status is Status.OPTIMAL and res.solution is not None
+    assert res.solution.routes[0] == () and len(res.solution.routes[1]) == 4
+    inst = inst.with_(robot_fields={"capacity": [2, 3]})
+    res = solve(inst, "milp", engine="scip", mip_rel_gap=0.0)
+    assert res.status is Status.OPTIMAL and res.solution is not None
+    assert sorted(len(r) for r in res.solution.routes) == [1, 3]
+    assert res.cost == pytest.approx(4.0 + 1.0)
+
+
+def test_limits_without_fleet_fields_are_the_shared_cap() -> None:
+    """No fleet field: the model's limits are today's cap alone (so its rows are today's)."""
+    inst = Instance([[0, 0], [5, 5]], [[1, 0], [2, 0], [3, 0]], max_tasks_per_robot=2)
+    lim = limits_of(inst)
+    assert not lim.fleet and lim.cap == 2 and lim.demand is None and lim.allowed.all()
+    assert lim.required([0, 1, 2]) == 2  # type: ignore[arg-type]
+
+
+def test_rounded_cut_allows_loads_the_check_allows() -> None:
+    """0.3 three times fits 0.9 as the check says: one route, not two."""
+    inst = Instance([[0, 0]], [[1, 0], [2, 0], [3, 0]], task_fields={"demand": [0.3] * 3},
+                    robot_fields={"capacity": [0.9]})
+    import numpy as np
+
+    assert limits_of(inst).required(np.arange(3)) == 1
+    res = solve(inst, "milp", engine="highs")
+    assert res.status is Status.OPTIMAL and res.solution is not None
+    assert res.solution.routes == ((0, 1, 2),)
+
+
+@pytest.mark.parametrize(("objective", "engine"), [("makespan", "auto"), ("sum", "highs")])
+def test_fields_it_does_not_honour_are_refused_by_name(objective: str, engine: str) -> None:
+    """Time fields are refused by solve; under the makespan objective every fleet field is."""
+    base = Instance([[0, 0], [9, 0]], [[1, 0], [2, 0], [8, 0]], objective=objective)
+    with pytest.raises(InputError) as err:
+        solve(base.with_(task_fields={"service_time": [1, 1, 1]}), "milp", engine=engine)
+    assert err.value.field == "service_time"
+    if objective == "makespan":
+        with pytest.raises(InputError) as err:
+            solve(base.with_(task_fields={"demand": [1, 1, 1]}), "milp")
+        assert err.value.field == "demand"
+
+
+def test_the_published_cvrp_optimum_is_never_beaten() -> None:
+    """P-n16-k8 read with its demands and capacity (published optimum 450): milp's routes
+    keep the capacity, cost at least 450, and its bound is at most 450."""
+    inst = read_instance(DATA / "P-n16-k8.vrp")
+    assert "demand" in inst.fields_used
+    res = solve(inst, "milp", time_limit=60)
+    assert res.solution is not None and evaluate(inst, res.solution).feasible
+    assert res.cost is not None and res.cost >= 450.0 - 1e-6
+    assert res.lower_bound is not None and res.lower_bound <= 450.0 + 1e-6
