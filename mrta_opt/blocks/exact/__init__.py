@@ -13,7 +13,22 @@ from __future__ import annotations
 from mrta_opt.core.feasibility import refuse_fields
 from mrta_opt.core.instance import Instance
 
-__all__ = ["lower_bound"]
+__all__ = ["RELAXED", "lower_bound", "relaxation"]
+
+#: The fleet fields :func:`lower_bound` accepts, bounding the relaxation without them.
+RELAXED = ("demand", "capacity", "skills", "max_tasks")
+
+
+def relaxation(instance: Instance) -> Instance:
+    """``instance`` without its loads, skills and per-robot caps, every robot allowed the
+    largest of their caps (the smaller of ``max_tasks_per_robot`` and its own ``max_tasks``):
+    a relaxation, since each route of the instance keeps that cap too."""
+    refuse_fields(instance, "relaxation", RELAXED)
+    if not instance.fields_used:
+        return instance
+    largest = int(max(instance.fleet.cap, default=instance.n_tasks))
+    cap = instance.max_tasks_per_robot if largest >= instance.n_tasks else largest
+    return instance.with_(task_fields=None, robot_fields=None, max_tasks_per_robot=cap)
 
 
 def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1
@@ -25,12 +40,17 @@ def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads:
     of :func:`.makespan.makespan_bound` (the farthest task, and the min-sum bound over ``N_a``),
     so a gap computed from it is a gap of the objective the instance states.
 
-    An instance with fleet fields (loads, windows, shifts, speeds, skills, per-robot caps, end
-    points; docs/PROBLEM.md, "Fleets") is refused with an InputError naming the first field,
-    for now: the bound's models do not state them, and an end point or a speed changes the
-    cost they price, so the bound would not be proven.
+    On an instance with loads, skills or per-robot caps (docs/PROBLEM.md, "Fleets") it is the
+    bound of a relaxation (:func:`relaxation`): the same instance without the loads and
+    skills, every robot allowed the largest of the robots' caps. Every feasible route set of
+    the instance is one of the relaxation, so the bound holds; it is weaker than one that
+    stated them. The clock fields and end points are refused with an InputError naming the
+    first one: a speed or a service time changes the makespan the bound's models price, and
+    an end point the cost of every route.
     """
-    refuse_fields(instance, "mrta_opt.lower_bound")
+    refuse_fields(instance, "mrta_opt.lower_bound", RELAXED)
+    if instance.fields_used:
+        instance = relaxation(instance)
     if instance.objective == "sum":
         from mrta_opt.blocks.exact.routing import lower_bound as sum_bound
 

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 from _fleet_tiny import FleetCase, fleet_cases, fleet_routing_optimum
 
-from mrta_opt import InputError, Instance, evaluate, solve
+from mrta_opt import InputError, Instance, evaluate, lower_bound, solve
+from mrta_opt.blocks.exact import relaxation
 from mrta_opt.blocks.exact.routing.limits import limits_of
 from mrta_opt.core.io import read_instance
 from mrta_opt.core.status import Status
@@ -107,3 +108,29 @@ def test_the_published_cvrp_optimum_is_never_beaten() -> None:
     assert res.solution is not None and evaluate(inst, res.solution).feasible
     assert res.cost is not None and res.cost >= 450.0 - 1e-6
     assert res.lower_bound is not None and res.lower_bound <= 450.0 + 1e-6
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_lower_bound_holds_on_fleet_instances(case: FleetCase) -> None:
+    """mrta_opt.lower_bound, the bound of the relaxation without loads and skills, is never
+    above the brute-force optimum (sum and makespan)."""
+    best = fleet_routing_optimum(case)
+    assert lower_bound(case.instance, time_limit=10) <= best + 1e-6 * max(1.0, best)
+    relaxed = relaxation(case.instance)
+    assert not relaxed.fields_used
+    assert relaxed.cap == max(1, min(case.instance.n_tasks, int(case.instance.fleet.cap.max())))
+
+
+def test_lower_bound_refuses_the_clock_and_end_points_by_name() -> None:
+    """A speed or an end point changes what the bound's models price: refused, named."""
+    base = Instance([[0, 0], [9, 0]], [[1, 0], [2, 0], [8, 0]])
+    for rf, field in (({"speed": [1, 2]}, "speed"), ({"end": [1, None]}, "end")):
+        with pytest.raises(InputError) as err:
+            lower_bound(base.with_(robot_fields=rf))
+        assert err.value.field == field
+
+
+def test_lower_bound_of_the_published_cvrp_is_below_its_optimum() -> None:
+    """P-n16-k8 (optimum 450): the relaxation's certified bound is at most 450."""
+    inst = read_instance(DATA / "P-n16-k8.vrp")
+    assert 0.0 < lower_bound(inst, time_limit=10) <= 450.0 + 1e-6
