@@ -6,7 +6,8 @@ generation over routes with route enumeration (:mod:`mrta_opt.blocks.exact.bcp.e
 
 Of the fleet fields (docs/PROBLEM.md, "Fleets") it honours, under objective ``sum``, the loads,
 the skills and the per-robot caps (:data:`HONOURS`; :mod:`mrta_opt.blocks.exact.routing.limits`
-says how the model states them); the clock fields and end points are refused by
+says how the arc model states them, :func:`mrta_opt.blocks.exact.bcp.groups.fleet_of` how
+``engine=bcp``'s labelling does); the clock fields and end points are refused by
 :func:`mrta_opt.solve`, and every fleet field under the makespan objectives here."""
 
 from __future__ import annotations
@@ -40,7 +41,6 @@ def run(instance: Instance, budget: Budget, options: MilpOptions,
         if instance.objective != "sum":
             raise InputError("engine", f"is 'bcp', which optimises objective 'sum' only; the "
                                        f"instance's is {instance.objective!r}")
-        refuse_fields(instance, "method 'milp' with engine 'bcp'")
         return run_bcp(instance, options, seed=budget.seed, deadline=budget.deadline,
                        n_jobs=budget.n_jobs, warm_start=warm_start)
     if instance.objective != "sum":

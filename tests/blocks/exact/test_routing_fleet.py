@@ -134,3 +134,21 @@ def test_lower_bound_of_the_published_cvrp_is_below_its_optimum() -> None:
     """P-n16-k8 (optimum 450): the relaxation's certified bound is at most 450."""
     inst = read_instance(DATA / "P-n16-k8.vrp")
     assert 0.0 < lower_bound(inst, time_limit=10) <= 450.0 + 1e-6
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_bcp_keeps_the_limits_and_never_claims_more(case: FleetCase) -> None:
+    """engine=bcp (its labelling carries the loads, caps and allowed tasks): routes within
+    every limit, never below the brute-force optimum, a bound never above it, and the
+    optimum itself whenever the status is optimal."""
+    best = fleet_routing_optimum(case)
+    res = solve(case.instance, "milp", engine="bcp", mip_rel_gap=0.0, time_limit=60)
+    if res.lower_bound is not None and math.isfinite(best):
+        assert res.lower_bound <= best + 1e-6 * max(1.0, best)
+    if res.solution is None:
+        assert res.status is not Status.OPTIMAL
+        return
+    assert evaluate(case.instance, res.solution).feasible
+    assert res.cost is not None and res.cost >= best - 1e-6
+    if res.status is Status.OPTIMAL:
+        assert res.cost == pytest.approx(best, rel=1e-7)

@@ -38,7 +38,7 @@ from mrta_opt.blocks.exact.bcp.master import Master
 from mrta_opt.blocks.exact.bcp.pricing import Pricer
 from mrta_opt.blocks.exact.highs import new_highs, threads_for, unit_scale
 from mrta_opt.blocks.exact.options import MilpOptions
-from mrta_opt.blocks.search.constructive import nearest_routes
+from mrta_opt.blocks.search.constructive import fleet_routes, nearest_routes
 from mrta_opt.blocks.search.localsearch import LSParams, improve_routes
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.interrupt import requested as stop_requested
@@ -117,7 +117,9 @@ def _incumbent(instance: Instance, options: MilpOptions, seed: int, deadline: fl
     if warm_start is not None:
         cands.append(("warm_start", [list(r) for r in warm_start.routes]))
     if options.heuristic != "none":
-        cands.append(("nearest", nearest_routes(instance)))
+        greedy = fleet_routes(instance) if instance.fields_used else nearest_routes(instance)
+        if greedy is not None:
+            cands.append(("nearest", greedy))
     best: list[list[int]] | None = None
     best_cost, source = math.inf, ""
     for name, routes in cands:

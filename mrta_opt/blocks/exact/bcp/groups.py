@@ -8,10 +8,11 @@ master and the pricing see one group with a count, and the symmetry between them
 per arc, travel times (a leg's time at unit speed, divided by the group's speed), per-task
 service times, time windows and demand vectors, per-group capacities, task limits, shifts and
 the tasks each group may do (skills). :func:`fleet_of` fills them from an
-:class:`~mrta_opt.core.instance.Instance`; the instance states none of these yet, so they get
-their neutral values (no demand dimension, only the task count ``L_t``; windows ``[0, inf]``;
-no service; speed 1; shifts ``[0, inf]``; every task allowed). A later instance field is fed in
-here and nowhere else: the pricing takes the arrays as they are.
+:class:`~mrta_opt.core.instance.Instance`: its loads, per-robot caps and skills (docs/PROBLEM.md,
+"Fleets"), robots grouped only when those are the same too; the clock fields and end points are
+refused before this (method ``milp``'s spec), so they get their neutral values (windows
+``[0, inf]``; no service; speed 1; shifts ``[0, inf]``). A later instance field is fed in here
+and nowhere else: the pricing takes the arrays as they are.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from mrta_opt.core.fleet import TOLERANCE
 from mrta_opt.core.instance import Instance
 
 __all__ = ["Fleet", "fleet_of"]
@@ -160,23 +162,58 @@ def fleet_of(instance: Instance, scale: float = 1.0) -> Fleet:
     rt = np.asarray(instance.robot_task, dtype=np.float64) * scale
     back = (np.asarray(instance.task_robot, dtype=np.float64).T * scale if
             instance.return_to_start else np.zeros((n_a, n_t)))
+    demand, capacity, caps, allowed = _limits(instance)
     keys: dict[bytes, list[int]] = {}
     for r in range(n_a):
-        keys.setdefault(rt[r].tobytes() + back[r].tobytes(), []).append(r)
+        key = (rt[r].tobytes() + back[r].tobytes() + capacity[r].tobytes()
+               + caps[r].tobytes() + allowed[r].tobytes())
+        keys.setdefault(key, []).append(r)
     robots = tuple(tuple(v) for v in keys.values())
     first = [r[0] for r in robots]
     g = len(robots)
     tt = np.array(instance.task_task, dtype=np.float64) * scale
     np.fill_diagonal(tt, np.inf)
     start, end = rt[first], back[first]
-    cap = min(instance.cap, n_t) if n_t else 0
     return Fleet(
         robots=robots, closed=bool(instance.return_to_start),
         start_cost=_readonly(start), end_cost=_readonly(end), task_cost=_readonly(tt),
         start_travel=_readonly(start), end_travel=_readonly(end), travel=_readonly(tt),
         speed=_readonly(np.ones(g)), service=_readonly(np.zeros(n_t)),
         early=_readonly(np.zeros(n_t)), late=_readonly(np.full(n_t, np.inf)),
-        demand=_readonly(np.zeros((n_t, 0))), capacity=_readonly(np.zeros((g, 0))),
-        max_tasks=_readonly(np.full(g, cap, dtype=np.int64)),
+        demand=_readonly(demand), capacity=_readonly(capacity[first]),
+        max_tasks=_readonly(caps[first]),
         shift=_readonly(np.column_stack([np.zeros(g), np.full(g, np.inf)])),
-        allowed=_readonly(np.ones((g, n_t), dtype=bool)), scale=float(scale))
+        allowed=_readonly(allowed[first]), scale=float(scale))
+
+
+def _limits(instance: Instance) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                         NDArray[np.int64], NDArray[np.bool_]]:
+    """Per robot: the demands ``(n, D)`` and capacities ``(N_a, D)`` (``D = 0`` when no
+    capacity is finite), the task caps and the tasks it may do (its skills, each demand within
+    its capacity). Without fleet fields: no dimension, the cap ``L_t``, every task.
+
+    The capacities are widened by ``4e-9`` relative, a few times the check's slack
+    (:data:`~mrta_opt.core.fleet.TOLERANCE`): the labelling then finds every route the check
+    accepts (a relaxation, so the bound holds), and each route set the engine returns is
+    checked by :func:`~mrta_opt.core.solution.evaluate`.
+    """
+    n_t, n_a = instance.n_tasks, instance.n_robots
+    if not instance.fields_used:
+        cap = min(instance.cap, n_t) if n_t else 0
+        return (np.zeros((n_t, 0)), np.zeros((n_a, 0)), np.full(n_a, cap, dtype=np.int64),
+                np.ones((n_a, n_t), dtype=bool))
+    fleet = instance.fleet
+    dims = np.flatnonzero(np.isfinite(fleet.capacity).any(axis=0))
+    demand = np.ascontiguousarray(fleet.demand[:, dims], dtype=np.float64)
+    # a robot unlimited in a dimension others are limited in: a finite stand-in no load reaches
+    # keeps the kernel's arithmetic finite
+    top = 2.0 * float(demand.sum()) + 1.0
+    capacity = np.where(np.isfinite(fleet.capacity[:, dims]),
+                        fleet.capacity[:, dims] * (1.0 + 4 * TOLERANCE), top)
+    caps = np.minimum(np.asarray(fleet.cap, dtype=np.int64), n_t)
+    allowed = np.array([[fleet.needs[j] <= fleet.has[i] for j in range(n_t)]
+                        for i in range(n_a)], dtype=bool).reshape(n_a, n_t)
+    if dims.size:
+        allowed &= (demand[None, :, :] <= capacity[:, None, :]).all(axis=2)
+    allowed &= (caps >= 1)[:, None]
+    return demand, np.ascontiguousarray(capacity), caps, allowed
