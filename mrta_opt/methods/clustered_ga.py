@@ -32,6 +32,11 @@ routes re-run the GA of each cluster a round changed, from its maintained tour (
 never grows). The ``balance`` option turns the stage on or off whatever the objective (default:
 on for the makespan objectives only).
 
+Fleet fields (docs/PROBLEM.md, "Fleets"): the per-robot caps, capacities and skills are kept in
+the assignment (:func:`fit_limits`: a decomposition that breaks one is moved, as little as the
+limits ask, by the assignment within them); each GA orders one robot's tasks, which changes no
+load. The clock fields and end points are refused, and the fleet fields under balancing.
+
 Stages 1 and 2 are the building block :func:`mrta_opt.blocks.decomposition.decompose.decompose`
 (re-exported here), shared with ``clustered-mmp``. With ``decomposition="best"`` clustered-ga does
 not take the decomposition's estimate-based choice: it decomposes with each of
@@ -51,7 +56,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -62,6 +67,7 @@ from mrta_opt.blocks.decomposition.decompose import (
     Decomposition,
     decompose,
 )
+from mrta_opt.blocks.exact.assignment import assign_within_limits
 from mrta_opt.blocks.ga.clustered import GAParams, as_params
 from mrta_opt.blocks.ga.stage import Stage, run_stage, sum_history
 from mrta_opt.blocks.ga.termination import (
@@ -73,6 +79,7 @@ from mrta_opt.blocks.ga.termination import (
     stop_reason,
 )
 from mrta_opt.core.budget import Budget
+from mrta_opt.core.feasibility import refuse_fields
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.options import Nested, Options, option
 from mrta_opt.core.result import Info, Result
@@ -183,6 +190,43 @@ class ClusteredGAInfo(Info):
     kept_warm_start: bool | None = None
 
 
+def fit_limits(instance: Instance, dec: Decomposition, *, seed: int,
+               deadline: float | None) -> Decomposition | None:
+    """The decomposition within the fleet's per-robot caps, capacities and skills.
+
+    A decomposition that keeps them is returned as it is. Otherwise each task goes to a
+    robot by the assignment of least cost within the limits
+    (:func:`~mrta_opt.blocks.exact.assignment.assign_within_limits`), a task's cost for a
+    robot being 0 in its own cluster and else its distance to the nearest node of the robot's
+    cluster (its start or a task): the clusters move only as far as the limits ask.
+    ``None`` when no assignment within the limits is found (the model has none, or HiGHS
+    found none by the deadline).
+    """
+    n_a = instance.n_robots
+    routes = [t.tolist() for t in dec.tasks_of_robot]
+    if evaluate(instance, Solution(routes)).feasible:
+        return dec
+    t0 = time.perf_counter()
+    cost = np.empty((n_a, instance.n_tasks))
+    tt = np.asarray(instance.task_task)
+    for i, ts in enumerate(dec.tasks_of_robot):
+        near = np.asarray(instance.robot_task[i], dtype=np.float64)
+        if len(ts):
+            near = np.minimum(near, tt[ts].min(axis=0))
+            near[ts] = 0.0
+        cost[i] = near
+    owner = assign_within_limits(instance, cost, deadline=deadline, seed=seed)
+    if owner is None:
+        return None
+    used = {int(c) for c in dec.cluster_of_robot if c >= 0}
+    free = iter(c for c in range(n_a) if c not in used)
+    clusters = np.array([c if c >= 0 else next(free) for c in dec.cluster_of_robot.tolist()],
+                        dtype=np.int64)
+    tasks = tuple(np.flatnonzero(owner == i).astype(np.int64) for i in range(n_a))
+    return replace(dec, labels=clusters[owner], cluster_of_robot=clusters, tasks_of_robot=tasks,
+                   assigning_s=dec.assigning_s + time.perf_counter() - t0)
+
+
 def _stop_reason(stopped_by: list[str]) -> str | None:
     """What stopped the clusters' GAs, as one reason: a stop request or a deadline if either
     stopped any, else the reason most of them stopped for (``None``: every cluster trivial)."""
@@ -230,8 +274,19 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
 
     # best: each of BEST_OF decomposed exactly as when named alone, then its whole stage
     names = BEST_OF if opts.decomposition == "best" else (opts.decomposition,)
-    decs = [decompose(instance, seed, method=m, n_init=opts.n_init) for m in names]
     balanced = opts.balance if opts.balance is not None else instance.objective != "sum"
+    if balanced and instance.fields_used:
+        # balancing moves tasks between robots by route-length estimates alone
+        refuse_fields(instance, "method 'clustered-ga' with balancing (under the makespan "
+                                "objectives, or balance=True)")
+    decs = [decompose(instance, seed, method=m, n_init=opts.n_init) for m in names]
+    if instance.fields_used:
+        fitted = [fit_limits(instance, d, seed=seed, deadline=budget.share(0.5).deadline)
+                  for d in decs]
+        decs = [d for d in fitted if d is not None]
+        if not decs:
+            return Result(method="clustered-ga", status=Status.NO_SOLUTION, solution=None,
+                          runtime_s=time.perf_counter() - t_start, seed=seed)
     rank = None
     if warm_start is not None:
         rank = np.empty(instance.n_tasks, dtype=np.int64)
@@ -316,6 +371,6 @@ def _run(instance: Instance, budget: Budget, opts: ClusteredGAOptions,
 SPEC: MethodSpec = MethodSpec(
     "clustered-ga", _run, options=ClusteredGAOptions, takes_warm_start=True,
     default_time_limit=None, reproducible=True, objectives=ALL_OBJECTIVES,
-    preload=("sklearn.cluster",),
+    preload=("sklearn.cluster",), honours=("demand", "capacity", "skills", "max_tasks"),
     summary="the paper: k-means, robots to clusters by linear assignment, a GA per cluster in "
     "parallel, the fitted stopping rule")

@@ -5,6 +5,10 @@
                sum_j x_ij <= L_t for all i (eq. 5; the cap)
                x_ij in {0, 1}
 
+On an instance with fleet fields the assignment also keeps each robot's own cap, its capacity
+(the load of its tasks, linear in ``x``) and its skills (:func:`limit_constraints`); the clock
+fields and end points are refused by its spec.
+
 What it is not: it ignores the order of visits, so its objective is neither the total path
 length nor a bound on it (a robot's path to its tasks is not the sum of its star distances).
 ``lower_bound`` is therefore ``None``; the objective is in ``info["assignment_objective"]``.
@@ -30,10 +34,65 @@ from mrta_opt.core.errors import InputError
 from mrta_opt.core.instance import Instance
 from mrta_opt.core.result import Info, Result
 from mrta_opt.core.seeds import HIGHS_SEED_LIMIT, native_seed
-from mrta_opt.core.solution import Solution
+from mrta_opt.core.solution import Solution, evaluate
 from mrta_opt.core.status import Status, from_highs
 
-__all__ = ["AssignmentInfo", "AssignmentOptions", "nearest_neighbour_order", "run_assignment"]
+__all__ = ["AssignmentInfo", "AssignmentOptions", "assign_within_limits", "limit_constraints",
+           "nearest_neighbour_order", "run_assignment"]
+
+
+def limit_constraints(instance: Instance, x: Any) -> list[Any]:
+    """The fleet's limits on an assignment ``x`` (a cvxpy ``(N_a, N_t)`` variable, ``x_ij = 1``
+    when robot ``i`` does task ``j``), each linear in ``x``: robot ``i`` does at most its cap
+    (the smaller of ``L_t`` and its ``max_tasks``), loads at most its capacity per dimension
+    (``sum_j d_jk x_ij <= Q_ik``), and no task whose skills it lacks (``x_ij = 0``)."""
+    import cvxpy as cp
+
+    fleet = instance.fleet
+    n_a, n_t = instance.n_robots, instance.n_tasks
+    rows = [cp.sum(x, axis=1) <= np.asarray(fleet.cap, dtype=np.float64)]
+    for d in range(fleet.dims):
+        q = fleet.capacity[:, d]
+        limited = np.flatnonzero(np.isfinite(q))
+        if limited.size:
+            rows.append(x[limited, :] @ fleet.demand[:, d] <= q[limited])
+    unable = np.array([[not fleet.needs[j] <= fleet.has[i] for j in range(n_t)]
+                       for i in range(n_a)], dtype=np.float64).reshape(n_a, n_t)
+    if unable.any():
+        rows.append(cp.sum(cp.multiply(unable, x)) == 0)
+    return rows
+
+
+def assign_within_limits(instance: Instance, cost: NDArray[np.float64], *,
+                         deadline: float | None, seed: int = 0, threads: int = 1
+                         ) -> NDArray[np.int64] | None:
+    """The robot of each task minimising ``sum cost[i, j] x_ij`` within the fleet's limits
+    (:func:`limit_constraints`; every task once), or ``None`` when HiGHS finds no such
+    assignment within the deadline or the one it finds breaks a limit by its tolerance."""
+    import cvxpy as cp
+
+    n_a, n_t = instance.n_robots, instance.n_tasks
+    x = cp.Variable((n_a, n_t), boolean=True)
+    prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(cost, x))),
+                      [cp.sum(x, axis=0) == 1, *limit_constraints(instance, x)])
+    opts: dict[str, Any] = {"random_seed": native_seed(seed, HIGHS_SEED_LIMIT),
+                            "threads": threads_for(threads)}
+    if deadline is not None:
+        opts["time_limit"] = max(deadline - time.perf_counter(), 1e-3)
+    try:
+        with no_banner(), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            prob.solve(solver=cp.HIGHS, **opts)
+    except (cp.error.SolverError, ValueError):
+        return None
+    if x.value is None:
+        return None
+    xi = np.round(np.asarray(x.value, dtype=np.float64))
+    if not np.all(xi.sum(axis=0) == 1):
+        return None
+    owner = xi.argmax(axis=0).astype(np.int64)
+    routes = [np.flatnonzero(owner == i).tolist() for i in range(n_a)]
+    return owner if evaluate(instance, Solution(routes)).feasible else None
 
 
 def nearest_neighbour_order(instance: Instance, robot: int, tasks: NDArray[np.int64]) -> list[int]:
@@ -132,7 +191,9 @@ def run_assignment(instance: Instance, options: AssignmentOptions, *, seed: int 
     scale = unit_scale(instance)  # exact power of two: HiGHS' absolute tolerances stay meaningful
     x = cp.Variable((n_a, n_t), boolean=True)
     constraints = [cp.sum(x, axis=0) == 1]
-    if instance.max_tasks_per_robot is not None:
+    if instance.fields_used:
+        constraints += limit_constraints(instance, x)
+    elif instance.max_tasks_per_robot is not None:
         constraints.append(cp.sum(x, axis=1) <= cap)
     prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(c * scale, x))), constraints)
     highs_options: dict[str, Any] = {"mip_rel_gap": options.mip_rel_gap,
@@ -174,13 +235,16 @@ def run_assignment(instance: Instance, options: AssignmentOptions, *, seed: int 
     if status.has_solution and x.value is not None:
         xv = np.asarray(x.value, dtype=np.float64)
         xi = np.round(xv)
+        caps = instance.fleet.cap if instance.fields_used else cap
         ok = (np.abs(xv - xi).max(initial=0.0) <= 1e-6 and np.all(xi.sum(axis=0) == 1)
-              and np.all(xi.sum(axis=1) <= cap) and np.all((xi == 0) | (xi == 1)))
+              and np.all(xi.sum(axis=1) <= caps) and np.all((xi == 0) | (xi == 1)))
         if ok:
             routes = [nearest_neighbour_order(instance, i, np.flatnonzero(xi[i]))
                       for i in range(n_a)]
-            solution = Solution(routes)
-            objective = float(math.fsum((c * xi).ravel()))
+            # the loads' rows hold within HiGHS' tolerance; the check decides
+            if not instance.fields_used or evaluate(instance, Solution(routes)).feasible:
+                solution = Solution(routes)
+                objective = float(math.fsum((c * xi).ravel()))
     if solution is None and status.has_solution:
         status = Status.NO_SOLUTION
     gap = float(stats.mip_gap) if stats is not None and math.isfinite(stats.mip_gap) else None
