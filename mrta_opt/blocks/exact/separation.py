@@ -33,8 +33,9 @@ __all__ = ["Cut", "component_sets", "flow_sets", "greedy_sets", "load_sets", "re
 _EPS = 1e-6
 
 #: A cut: ``("S", task set)``, ``("W", task set)``, ``("P", [end start, *path])`` or
-#: ``("R", [len(robots), *robots, *path])`` (an infeasible prefix, :mod:`.routing.limits`; the
-#: routing model writes each as a row; see :meth:`.routing.model.ArcModel.cut_row`).
+#: ``("R", [-1, len(robots), *robots, *path])`` (an infeasible prefix) or ``("K", [task,
+#: len(robots), *robots, *tasks before it])`` (a reach cut; both :mod:`.routing.limits`). The
+#: routing model writes each as a row; see :meth:`.routing.model.ArcModel.cut_row`.
 Cut = tuple[str, NDArray[np.int64]]
 
 

@@ -16,13 +16,20 @@ these enter it three ways:
   tightest one: no route holds more than ``L`` tasks or loads more than ``Q_d``. ``Q_d`` is
   widened by a few times the check's relative slack (:data:`~mrta_opt.core.fleet.TOLERANCE`),
   so no cut removes a route the check accepts;
-* **infeasible-prefix cuts** at integer points, exact: a route of robot ``i`` whose first
-  ``k`` tasks ``P`` already break one of ``i``'s limits (the first ``k`` with more tasks than
-  ``cap_i``, a task without its skills, or a load the check refuses) is cut off by
-  ``sum_{r in R} y[r, P_1] + x(P) <= |P| - 1``, ``R`` every robot for which ``P`` breaks a
-  limit (the limits only grow along a route, so every route that starts with ``P`` from such
-  a robot breaks it). A route within every limit gives no cut, so an integer point passes
-  exactly when its routes pass the check's caps, loads and skills.
+* **cuts at integer points**, exact: a route of robot ``i`` whose first ``k`` tasks ``P``
+  already break one of ``i``'s limits (the first ``k`` with more tasks than ``cap_i``, a task
+  without its skills, or a load the check refuses) is cut off. When the ``k``-th task lacks a
+  skill of ``i``, by the *reach cut* ``y(U, T) + x(A(T)) + x(T, k) <= |T|`` (``T`` the tasks
+  before it, ``U`` every robot lacking the skill, ``A(T)`` the arcs inside ``T``): each
+  stretch of a route inside ``T`` of ``m`` tasks has ``m - 1`` arcs in ``A(T)`` and may add
+  one for a start of ``U`` before it or one for the arc on to ``k``, not both (a robot of
+  ``U`` would reach ``k``), and only one stretch goes on to ``k``. Otherwise by the
+  *infeasible-prefix cut* ``y(R, P_1) + x(A(P)) <= |P| - 1`` (``R`` every robot for which
+  the task set of ``P`` breaks a limit): reaching ``|P|`` takes one stretch through all of
+  ``P`` from a start of ``R`` (only the stretch that holds ``P_1`` can count a start), and the
+  limits only grow along a route. A route within every limit gives no cut, so an integer
+  point passes exactly when its routes pass the check's caps, loads and skills. Both are
+  separated heuristically at LP points too (:func:`violated_prefixes`).
 """
 
 from __future__ import annotations
@@ -103,6 +110,31 @@ class RouteLimits:
                     return k
         return 0
 
+    def cuts_of(self, path: list[int], robot: int | None = None
+                ) -> list[tuple[str, NDArray[np.int64]]]:
+        """The cuts that keep robots for which ``path`` (a task sequence, as a route may
+        start) breaks a limit off it (see the module docstring; their rows are
+        :meth:`.model.ArcModel.cut_row`'s).
+
+        The reach cut ``("K", [k, len(U), *U, *T])`` when some robots ``U`` lack the last
+        task's skills (``T`` the tasks before it), and the prefix cut ``("R", [-1, len(R), *R,
+        *P])`` when ``P`` breaks a limit of the robots ``R``. With ``robot`` given (a route of
+        that robot starts with ``path`` and breaks its limit there), only the one that robot's
+        route breaks: the reach cut when it lacks the skill, else the prefix cut.
+        """
+        k = path[-1]
+        out: list[tuple[str, NDArray[np.int64]]] = []
+        lacking = np.flatnonzero(~self.needs_ok[:, k]).astype(np.int64)
+        if len(path) >= 2 and lacking.size and (robot is None or robot in lacking):
+            before = np.asarray(path[:-1], dtype=np.int64)
+            out.append(("K", np.concatenate([[k, len(lacking)], lacking, before]).astype(np.int64)))
+            if robot is not None:
+                return out
+        bad = self.unable(path)
+        if bad.size:
+            out.append(("R", np.concatenate([[-1, len(bad)], bad, path]).astype(np.int64)))
+        return out
+
     def unable(self, path: list[int]) -> NDArray[np.int64]:
         """The robots for which the task sequence ``path`` breaks a limit."""
         p = np.asarray(path, dtype=np.int64)
@@ -161,9 +193,11 @@ def limits_of(instance: Instance) -> RouteLimits:
 
 
 def violated_prefixes(limits: RouteLimits, y: NDArray[np.float64], x: NDArray[np.float64],
-                      max_len: int = 6, max_paths: int = 2000) -> list[NDArray[np.int64]]:
-    """Infeasible-prefix cuts violated at an LP point (``y`` ``(N_a, N_t)``, ``x``
-    ``(N_t, N_t)``), as the cut arrays ``[len(R), *R, *P]`` (:mod:`.limits`).
+                      max_len: int = 6, max_paths: int = 2000
+                      ) -> list[tuple[str, NDArray[np.int64]]]:
+    """Infeasible-prefix and reach cuts (:meth:`RouteLimits.cuts_of`) of the paths whose prefix
+    cut is violated at an LP point (``y`` ``(N_a, N_t)``, ``x`` ``(N_t, N_t)``); the caller
+    scores them on their rows, which are at least as violated.
 
     A depth-first search along the support of ``x`` from every task a start enters: a path
     ``P`` can only give a violated cut while its deficit ``|P| - 1 - x(P)`` stays below
@@ -176,7 +210,7 @@ def violated_prefixes(limits: RouteLimits, y: NDArray[np.float64], x: NDArray[np
     n_t = x.shape[0]
     succ = [np.flatnonzero(x[j] > 1e-6) for j in range(n_t)]
     entered = y.sum(axis=0)
-    out: list[NDArray[np.int64]] = []
+    out: list[tuple[str, NDArray[np.int64]]] = []
     budget = [max_paths]
 
     def grow(path: list[int], deficit: float) -> None:
@@ -186,7 +220,7 @@ def violated_prefixes(limits: RouteLimits, y: NDArray[np.float64], x: NDArray[np
         if len(path) >= 2:
             bad = limits.unable(path)
             if bad.size and float(y[bad, path[0]].sum()) - deficit > 1e-4:
-                out.append(np.concatenate([[len(bad)], bad, path]).astype(np.int64))
+                out.extend(limits.cuts_of(path))
                 return
         if len(path) >= max_len:
             return

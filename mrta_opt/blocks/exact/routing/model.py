@@ -26,7 +26,8 @@ otherwise).
 With fleet fields (loads, skills, per-robot caps) the routes' limits are those of
 :mod:`.limits`: arcs no robot may use are fixed to 0, ``r(S)`` counts the demands too (with the
 largest cap and capacity), and an integer point's route that breaks its own robot's limit gives
-an infeasible-prefix cut ``("R", ...)``, separated heuristically at LP points as well.
+an infeasible-prefix cut ``("R", ...)`` or a reach cut ``("K", ...)``, separated heuristically
+at LP points as well.
 
 Why highspy directly and not cvxpy
 ----------------------------------
@@ -256,11 +257,18 @@ class ArcModel:
         """
         kind, members = cut
         lay, n_t, cap = self.lay, self.lay.n_t, self.cap
-        if kind == "R":
-            k = int(members[0])
-            robots, p = np.asarray(members[1: k + 1]), np.asarray(members[k + 1:])
-            idx = np.concatenate([lay.y(robots, p[0]), lay.x(p[:-1], p[1:])])
-            return idx, np.ones(len(idx)), -np.inf, float(len(p) - 1)
+        if kind in ("R", "K"):  # see .limits: prefix y(R, P_1) + x(A(P)) <= |P| - 1, reach
+            # y(U, T) + x(A(T)) + x(T, k) <= |T|
+            last, m = int(members[0]), int(members[1])
+            robots, p = np.asarray(members[2: m + 2]), np.asarray(members[m + 2:])
+            aa, bb = np.meshgrid(p, p, indexing="ij")
+            inner = lay.x(aa[aa != bb], bb[aa != bb])
+            if kind == "R":
+                idx = np.concatenate([lay.y(robots, p[0]), inner])
+                return idx, np.ones(len(idx)), -np.inf, float(len(p) - 1)
+            ii, jj = np.meshgrid(robots, p, indexing="ij")
+            idx = np.concatenate([lay.y(ii, jj).ravel(), inner, lay.x(p, last)])
+            return idx, np.ones(len(idx)), -np.inf, float(len(p))
         if kind == "P":
             end, p = int(members[0]), np.asarray(members[1:], dtype=np.int64)
             others = np.array([i for i in range(lay.n_a) if i != end], dtype=np.int64)
@@ -298,7 +306,7 @@ class ArcModel:
     def queue(self, cut: Cut) -> bool:
         """Queue a cut for the next HiGHS solve; False if it was queued before."""
         kind, members = cut
-        arr = members if kind in ("P", "R") else np.sort(members)
+        arr = members if kind in ("P", "R", "K") else np.sort(members)
         key = kind.encode() + np.asarray(arr, dtype=np.int64).tobytes()
         if key in self.cut_keys:
             return False
@@ -354,11 +362,11 @@ class ArcModel:
                 if dw > _VIOL_TOL:
                     scored.append((dw, ("W", s)))
         if self.limits.fleet:
-            for arr in violated_prefixes(self.limits, y, x):
-                k = int(arr[0])
-                path = arr[k + 1:]
-                d = float(y[arr[1: k + 1], path[0]].sum() + x[path[:-1], path[1:]].sum())
-                scored.append((d - (len(path) - 1), ("R", arr)))
+            for cut in violated_prefixes(self.limits, y, x):
+                idx, val, _, hi = self.cut_row(cut)
+                d = float(val @ v[idx]) - hi
+                if d > _VIOL_TOL:
+                    scored.append((d, cut))
         scored.sort(key=lambda t: -t[0])
         return [c for _, c in scored[:limit]]
 
@@ -427,8 +435,8 @@ class ArcModel:
         cuts: list[Cut] = []
         if limits.required(arr) > 1:
             cuts.append(("S", arr))
-        robots = limits.unable(route[:k])
-        cuts.append(("R", np.concatenate([[len(robots)], robots, arr[:k]]).astype(np.int64)))
+        # the prefix breaks a limit of this robot, so the cut is violated here
+        cuts += limits.cuts_of(route[:k], robot)
         return cuts
 
     def check_integer(self, v: NDArray[np.float64]) -> tuple[list[list[int]] | None, int]:
