@@ -42,19 +42,32 @@ def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads:
 
     On an instance with loads, skills or per-robot caps (docs/PROBLEM.md, "Fleets") it is the
     bound of a relaxation (:func:`relaxation`): the same instance without the loads and
-    skills, every robot allowed the largest of the robots' caps. Every feasible route set of
-    the instance is one of the relaxation, so the bound holds; it is weaker than one that
-    stated them. The clock fields and end points are refused with an InputError naming the
-    first one: a speed or a service time changes the makespan the bound's models price, and
-    an end point the cost of every route.
+    skills, every robot allowed the largest of the robots' caps; under ``objective: sum`` its
+    rounded capacity cuts also count the demands against the largest capacity (widened by
+    ``4e-9`` relative, :mod:`.routing.limits`), cuts every route set of the instance keeps.
+    Every feasible route set of the instance is one of that relaxation, so the bound holds;
+    the skills and the smaller robots' limits it does not state. The clock fields and end
+    points are refused with an InputError naming the first one: a speed or a service time
+    changes the makespan the bound's models price, and an end point the cost of every route.
     """
     refuse_fields(instance, "mrta_opt.lower_bound", RELAXED)
+    loads, routes = None, None
     if instance.fields_used:
+        from mrta_opt.blocks.exact.routing.limits import limits_of
+        from mrta_opt.blocks.search.constructive import fleet_routes
+
+        lim = limits_of(instance)
+        if lim.demand is not None and lim.widest is not None and instance.objective == "sum":
+            # the sparse LP starts on the arcs of routes that keep every cut it will add:
+            # routes within the loads (without them the load cuts are left out)
+            routes = fleet_routes(instance)
+            loads = None if routes is None else (lim.demand, lim.widest)
         instance = relaxation(instance)
     if instance.objective == "sum":
         from mrta_opt.blocks.exact.routing import lower_bound as sum_bound
 
-        return sum_bound(instance, time_limit=time_limit, threads=threads)
+        return sum_bound(instance, time_limit=time_limit, threads=threads, loads=loads,
+                         routes=routes)
     from mrta_opt.blocks.exact.makespan import makespan_bound
 
     return makespan_bound(instance, time_limit=time_limit, threads=threads)

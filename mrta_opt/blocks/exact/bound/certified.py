@@ -81,7 +81,8 @@ def certified_bound(instance: Instance, *, deadline: float | None, threads: int 
                     routes: Sequence[Sequence[int]] | None = None, cuts: bool = True,
                     pricing: bool = True, purge: bool = True, max_rounds: int = 100_000,
                     max_effort: int = 3,
-                    max_cuts: int | None = None) -> BoundResult:
+                    max_cuts: int | None = None,
+                    loads: tuple[Any, Any] | None = None) -> BoundResult:
     """A proven lower bound on the routing optimum, for any number of tasks.
 
     The LP relaxation of the routing formulation with its cut families, on the sparse arc set
@@ -117,6 +118,9 @@ def certified_bound(instance: Instance, *, deadline: float | None, threads: int 
         times the seeded minimum cuts each time, greedy growth to 600 tasks).
     max_cuts
         Cuts added per round (default ``max(50, N_t // 5)``).
+    loads
+        ``(demand (N_t, D), Q (D,))``: the rounded capacity cuts also count the loads against
+        ``Q``, a capacity no route may exceed (:class:`.lp.SparseLP`); ``None``: no loads.
 
     Notes
     -----
@@ -135,7 +139,7 @@ def certified_bound(instance: Instance, *, deadline: float | None, threads: int 
         check_routes(instance, routes)
     stage: dict[str, float] = {}
     scale = power_of_two_unit(longest_arc(instance))
-    lp = SparseLP(instance, scale, threads)
+    lp = SparseLP(instance, scale, threads, loads=loads)
     kind, tail, head = initial_arcs(lp, routes, k_tasks, k_starts)
     lp.add_columns(kind, tail, head, initial=True)
     n_initial = len(lp.ck)

@@ -261,6 +261,33 @@ def blossom_candidates(n: int, tails: NDArray[_I64], heads: NDArray[_I64], vals:
     return sorted(out, key=lambda t: -t[0])
 
 
+#: Up to this many tasks the loads' rounded cuts are separated too (on a dense ``N_t x N_t``
+#: copy of the task arcs' values).
+_LOAD_SEP_MAX = 2000
+
+
+def _load_sets(lp: SparseLP, values: NDArray[_F64], limit: int
+               ) -> list[tuple[int, NDArray[_I64]]]:
+    """Violated rounded capacity cuts with demands (:func:`.separation.load_sets`' greedy
+    growth), scored by :meth:`.lp.SparseLP.required`."""
+    from mrta_opt.blocks.exact.separation import load_sets
+
+    assert lp.loads is not None
+    n = lp.n
+    xc = lp.x_cols
+    xt = np.zeros((n, n))
+    np.add.at(xt, (lp.ct[xc], lp.chd[xc]), values[xc])
+    found: list[tuple[float, NDArray[_I64]]] = []
+    for mem in load_sets(xt, *lp.loads):
+        if (SET, mem.tobytes()) in lp.cut_keys:
+            continue
+        viol = lp.required(mem) - (len(mem) - float(xt[np.ix_(mem, mem)].sum()))
+        if viol > _VIOL_TOL:
+            found.append((viol, mem))
+    found.sort(key=lambda t: -t[0])
+    return [(SET, m) for _, m in found[:limit]]
+
+
 def separate(lp: SparseLP, values: NDArray[_F64], limit: int) -> tuple[
         list[tuple[int, NDArray[_I64]]], list[tuple[int, int]],
         list[tuple[NDArray[_I64], NDArray[_I64]]]]:
@@ -296,6 +323,8 @@ def separate(lp: SparseLP, values: NDArray[_F64], limit: int) -> tuple[
             sets.append((kd, mem))
             if len(sets) >= limit:
                 break
+    if lp.loads is not None and 1 < n <= _LOAD_SEP_MAX and len(sets) < limit:
+        sets += _load_sets(lp, values, limit - len(sets))
     blossoms: list[tuple[NDArray[_I64], NDArray[_I64]]] = []
     if cap > 1 and n > 3 and limit > 0:
         xc = lp.x_cols

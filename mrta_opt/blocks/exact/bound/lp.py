@@ -10,7 +10,8 @@ once (``s_i``), closed routes come back as often as they leave each start (``b_i
 row ``ceil(N_t / L_t) <= y(all) <= N_a`` (``f``), and cuts:
 
 * rounded capacity / DFJ (:data:`SET`), for a task set ``S`` with
-  ``r(S) = max(1, ceil(|S| / L_t))``: "routes enter ``S`` at least ``r(S)`` times", written in
+  ``r(S) = max(1, ceil(|S| / L_t))`` (with loads, :meth:`SparseLP.required`, also
+  ``ceil(d_k(S) / Q_k)`` per dimension): "routes enter ``S`` at least ``r(S)`` times", written in
   whichever of three equivalent forms (equivalent through the degree equations, on the full
   arc set too) has the fewest entries: *inside* (:data:`INSIDE`) ``x(A(S)) <= |S| - r(S)``
   (holds ``x[a, b]`` iff ``a, b in S``), *entering* (:data:`ENTER`)
@@ -82,10 +83,13 @@ class SparseLP:
     closed-route pair rows ``pr_j``, ``pr_h``, and the row bounds ``row_lo``, ``row_hi``.
     """
 
-    def __init__(self, instance: Instance, scale: float, threads: int) -> None:
+    def __init__(self, instance: Instance, scale: float, threads: int,
+                 loads: tuple[NDArray[_F64], NDArray[_F64]] | None = None) -> None:
         self.n = n = instance.n_tasks
         self.na = na = instance.n_robots
         self.cap = instance.cap
+        # (demand (N_t, D), largest capacity (D,)): the rounded cuts count the loads too
+        self.loads = loads
         self.closed = instance.return_to_start
         self.costs = costs = ArcCosts(instance, scale)
         if scale == 1.0:
@@ -110,7 +114,7 @@ class SparseLP:
         self.row_bal = 2 * n + na
         self.row_fleet = 2 * n + na + (na if self.closed else 0)
         self.n_base = self.row_fleet + 1
-        fleet = max(1, math.ceil(n / self.cap))
+        fleet = self.required(np.arange(n, dtype=_I64))
         lo = np.concatenate([np.ones(2 * n), np.zeros(na), np.zeros(na if self.closed else 0),
                              [float(fleet)]])
         hi = np.concatenate([np.ones(2 * n), np.ones(na), np.zeros(na if self.closed else 0),
@@ -150,6 +154,17 @@ class SparseLP:
         self.n_sep = 0
         self.effort = 0  # separation effort level: raised when nothing more is found
         self.row_value: NDArray[_F64] | None = None
+
+    def required(self, members: NDArray[_I64]) -> int:
+        """``r(S) = max(1, ceil(|S| / L_t))``, and with :attr:`loads` at least
+        ``ceil(d_k(S) / Q_k)`` in each dimension: how many routes must enter ``S``."""
+        r = max(1, math.ceil(len(members) / self.cap))
+        if self.loads is not None and len(members):
+            demand, widest = self.loads
+            with np.errstate(divide="ignore", invalid="ignore"):
+                need = np.where(widest > 0, demand[members].sum(axis=0) / widest, 0.0)
+            r = max(r, int(np.ceil(need.max(initial=0.0))))
+        return r
 
     # -- columns --------------------------------------------------------------------------------
     def _key(self, kind: int, tail: NDArray[_I64], head: NDArray[_I64]) -> NDArray[_I64]:
@@ -404,7 +419,7 @@ class SparseLP:
                 xkey = self.ct[xc] * self.n + self.chd[xc]
                 xord = np.argsort(xkey)
             for qi, (kd, mem_q, th_q, key_q) in enumerate(new):
-                r = max(1, math.ceil(len(mem_q) / cap))
+                r = self.required(mem_q)
                 fq = int(forms[qi])
                 if kd == SET and fq == INSIDE:
                     lo.append(-math.inf)

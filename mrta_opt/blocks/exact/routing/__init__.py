@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 from mrta_opt.blocks.exact.options import MilpOptions
 from mrta_opt.blocks.exact.routing.run import run_milp
@@ -23,7 +24,9 @@ from mrta_opt.core.instance import Instance
 __all__ = ["MilpOptions", "lower_bound", "run_milp"]
 
 
-def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1) -> float:
+def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads: int = 1,
+                loads: tuple[Any, Any] | None = None,
+                routes: list[list[int]] | None = None) -> float:
     """A proven lower bound on the routing optimum, at any size: the LP relaxation of this
     formulation with its cut families, on a sparse arc set priced out over all arcs.
 
@@ -31,12 +34,15 @@ def lower_bound(instance: Instance, *, time_limit: float | None = 10.0, threads:
     arc set: the module docstring of :mod:`mrta_opt.blocks.exact.bound.pricing`); the benchmarks
     use it for a gap column when the MILP is not run (the compare harness takes the bound of
     its warm-started, time-limited MILP instead). Any travel costs: a metric or a matrix,
-    asymmetric included.
+    asymmetric included. ``loads`` (demands and the largest capacity per dimension) add the
+    loads to the rounded capacity cuts; ``routes`` (default: a heuristic's), whose arcs the
+    first LP holds, must then keep them.
     """
     from mrta_opt.blocks.exact.bound import certified_bound
 
     if instance.n_tasks == 0:
         return 0.0
     deadline = None if time_limit is None else time.perf_counter() + time_limit
-    lb = certified_bound(instance, deadline=deadline, threads=threads).bound
+    lb = certified_bound(instance, deadline=deadline, threads=threads, loads=loads,
+                         routes=routes).bound
     return float(lb) if math.isfinite(lb) else 0.0
