@@ -76,11 +76,11 @@ def test_too_few_vehicles_is_refused_before_any_solver(tmp_path: Path,
 
 def test_a_method_that_does_not_honour_loads_refuses_the_file(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """solve --method clustered-ga on a CVRP file: exit 2 naming demand and the methods that
-    honour it (nearest, clustered-ls)."""
+    """solve --method ga on a CVRP file: exit 2 naming demand and the methods that honour it
+    (nearest, clustered-ls among them)."""
     p = _vrp(tmp_path, CVRP.format(extra=""))
     capsys.readouterr()
-    assert main(["solve", str(p), "--method", "clustered-ga", "-o",
+    assert main(["solve", str(p), "--method", "ga", "-o",
                  str(tmp_path / "s.json")]) == 2
     err = capsys.readouterr().err
     assert "demand" in err and "'nearest'" in err and "'clustered-ls'" in err
