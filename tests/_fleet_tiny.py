@@ -2,7 +2,9 @@
 independent of every solver in mrta_opt: the limits are read from the raw field lists the
 instance was built from, each robot's tasks priced in their best order by Held-Karp over the
 coordinates, and every task-to-robot assignment tried. Shared by the exact methods' fleet
-tests (tests/blocks/exact/test_routing_fleet.py, tests/methods/test_assignment_fleet.py)."""
+tests (tests/blocks/exact/test_routing_fleet.py, tests/methods/test_assignment_fleet.py).
+:func:`optimum_by_the_check` is the other kind, for the clock as well: every route set the
+independent check accepts (test_ortools_fleet.py, test_clustered_ls_fleet.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from mrta_opt import Instance, uniform
+from mrta_opt import Instance, evaluate, uniform
 
 #: The relative slack of the check (docs/PROBLEM.md: loads compare within 1e-9 relative).
 _SLACK = 1e-9
@@ -152,3 +154,17 @@ def fleet_cases() -> list[FleetCase]:
                               task_fields=tf or None, robot_fields=rf or None)
             out.append(FleetCase(inst.name, inst, tf, rf))
     return out
+
+
+def optimum_by_the_check(inst: Instance) -> float:
+    """The cheapest route set that :func:`mrta_opt.evaluate` calls feasible, by enumerating every
+    assignment and every order (the check decides feasibility; no solver code)."""
+    best = math.inf
+    n_t, n_a = inst.n_tasks, inst.n_robots
+    for owner in itertools.product(range(n_a), repeat=n_t):
+        groups = [[t for t in range(n_t) if owner[t] == i] for i in range(n_a)]
+        for orders in itertools.product(*(itertools.permutations(g) for g in groups)):
+            ev = evaluate(inst, [list(o) for o in orders])
+            if ev.feasible:
+                best = min(best, ev.cost)
+    return best

@@ -5,13 +5,13 @@ CVRPLIB optima; the end points and objectives it refuses, naming them; an honest
 
 from __future__ import annotations
 
-import itertools
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from _fleet_tiny import optimum_by_the_check
 
 from mrta_opt import InputError, Instance, evaluate, solve
 from mrta_opt.core.io import read_instance
@@ -24,17 +24,7 @@ TASKS = [[1.0, 0.0], [2.0, 1.0], [8.0, 1.0], [9.0, 0.0], [5.0, 4.0], [4.0, -3.0]
 ROBOTS = [[0.0, 0.0], [10.0, 0.0], [5.0, 8.0]]
 
 
-def _optimum(inst: Instance) -> float:
-    """The cheapest feasible route set by enumeration (the check decides feasibility)."""
-    best = math.inf
-    n_t, n_a = inst.n_tasks, inst.n_robots
-    for owner in itertools.product(range(n_a), repeat=n_t):
-        groups = [[t for t in range(n_t) if owner[t] == i] for i in range(n_a)]
-        for orders in itertools.product(*(itertools.permutations(g) for g in groups)):
-            ev = evaluate(inst, [list(o) for o in orders])
-            if ev.feasible:
-                best = min(best, ev.cost)
-    return best
+_optimum = optimum_by_the_check
 
 
 CASES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
