@@ -88,6 +88,10 @@ def rows() -> list[Row]:
             out.append((key, inst[key], "assignment", {}))
     for key in ("case1-s0", "case1-s1", "case1-s0-closed", "case2-s0", "case2-s0-closed",
                 "matrix30-s0", "case1-s0-makespan"):
+        if "makespan" in key:
+            # the makespan model is one HiGHS branch and bound: it refuses an engine option
+            out.append((key, inst[key], "milp", {}))
+            continue
         out.append((key, inst[key], "milp", {"engine": "highs"}))
         out.append((key, inst[key], "milp", {"engine": "scip"}))
     for key in ("case1-s0", "case2-s1-closed", "case3-s0-euc2d"):
