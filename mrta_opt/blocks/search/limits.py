@@ -303,9 +303,7 @@ def _repair(d, rt, rl, cap, pre, dem, lim, tw, rc, size, n_t, n_a):
                 t = rt[r, i]
                 if k >= 0 and dem[t, k] <= 0.0:
                     continue
-                prev = n_t + r if i == 0 else rt[r, i - 1]
-                nxt = rt[r, i + 1] if i + 1 < rl[r] else n_t + n_a + r
-                save = leg(d, prev, t) + leg(d, t, nxt) - leg(d, prev, nxt)
+                save = _removal_saving(d, rt, rl, r, i, n_t, n_a)
                 if save > best:
                     best = save
                     bi = i
@@ -342,6 +340,15 @@ def _repair(d, rt, rl, cap, pre, dem, lim, tw, rc, size, n_t, n_a):
 
 
 @numba.njit(cache=True)
+def _removal_saving(d, rt, rl, r, i, n_t, n_a):
+    """The length route ``r`` saves when the task at position ``i`` leaves it."""
+    t = rt[r, i]
+    prev = n_t + r if i == 0 else rt[r, i - 1]
+    nxt = rt[r, i + 1] if i + 1 < rl[r] else n_t + n_a + r
+    return leg(d, prev, t) + leg(d, t, nxt) - leg(d, prev, nxt)
+
+
+@numba.njit(cache=True)
 def _repair_clock(d, rt, rl, r, tw, rc, n_t, n_a, out, n_out):
     """Take from route ``r`` each task whose service would start after its window's ``late``
     (on the clock of the tasks kept before it), then, while it finishes after its shift end,
@@ -365,10 +372,7 @@ def _repair_clock(d, rt, rl, r, tw, rc, n_t, n_a, out, n_out):
         bi = -1
         best = -np.inf
         for i in range(rl[r]):
-            x = rt[r, i]
-            p = n_t + r if i == 0 else rt[r, i - 1]
-            nxt = rt[r, i + 1] if i + 1 < rl[r] else n_t + n_a + r
-            save = leg(d, p, x) + leg(d, x, nxt) - leg(d, p, nxt)
+            save = _removal_saving(d, rt, rl, r, i, n_t, n_a)
             if save > best:
                 best = save
                 bi = i
